@@ -1,0 +1,31 @@
+# python -m simgen: generate a synthetic towel dataset in the canonical layout.
+# Sample i of a run is a pure function of (seed, i) and the groups below.
+defaults:
+  - towel: flexcomp
+  - scene: table_clutter
+  - crumple: mixed
+  - lights: random
+  - textures: procedural
+  - camera: default
+  - render: default
+  - preset: null
+  - _self_
+
+n: 8            # number of samples (indices 0 .. n-1)
+out: outputs/synthetic
+seed: 0
+shard: 0        # this process generates indices i with i % num_shards == shard
+num_shards: 1
+workers: 1      # local worker processes
+start: 0        # first sample index (lets several runs extend one dataset)
+
+# The sampler object, built by hydra.utils.instantiate from the groups above.
+sampler:
+  _target_: simgen.sampler.TowelSampler
+  towel: ${towel}
+  scene: ${scene}
+  crumple: ${crumple}
+  lights: ${lights}
+  textures: ${textures}
+  camera: ${camera}
+  render: ${render}

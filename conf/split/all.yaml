@@ -1,0 +1,4 @@
+# Every sample of the dataset (synthetic datasets, quick looks).
+name: all
+include: []
+exclude: []
