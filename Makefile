@@ -38,9 +38,7 @@ train-locnet: setup
 	$(PY) -m training.locnet_train
 
 bench: setup
-	$(PY) benchmarks/bench_evaluation.py
-	$(PY) benchmarks/bench_simgen.py
-	$(PY) benchmarks/bench_training.py
+	@for script in benchmarks/bench_*.py; do echo "== $$script"; $(PY) $$script || exit 1; done
 
 # Paper tables; need the real ViCoS Towel Dataset at $(VICOS_ROOT).
 reproduce-table2 reproduce-table3 reproduce-table4: setup
