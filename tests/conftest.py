@@ -1,0 +1,24 @@
+"""Shared pytest fixtures.
+
+``vicos_tree``: a tiny dataset with the real ViCoS Towel Dataset's names and nesting
+(2 backgrounds x 2 cloths x 4 images, per-background annotations.json, depth in mm with
+inf/NaN/negative/huge readings); returns a :class:`fixtures.vicos_tree.VicosTree` whose
+``root`` is the dataset folder and ``points`` the expected labels per key.
+``vicos_tree_root_annotations``: the same tree with one root annotations.json instead.
+For other variants call ``fixtures.vicos_tree.build_vicos_tree(tmp_path, ...)``.
+"""
+
+from __future__ import annotations
+
+import pytest
+from fixtures.vicos_tree import VicosTree, build_vicos_tree
+
+
+@pytest.fixture
+def vicos_tree(tmp_path) -> VicosTree:
+    return build_vicos_tree(tmp_path / "vicos")
+
+
+@pytest.fixture
+def vicos_tree_root_annotations(tmp_path) -> VicosTree:
+    return build_vicos_tree(tmp_path / "vicos_root", annotations="root")
