@@ -1,0 +1,1 @@
+"""CeDiRNet-3DoF training: models, targets, losses, localization, loops and inference."""
