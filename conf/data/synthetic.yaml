@@ -1,0 +1,24 @@
+# A simgen dataset in the canonical layout (paper: 12,000 images at 512x512, RGB-D).
+# Validation uses a second synthetic dataset when val.root is set (val: null disables it).
+channels: rgbd
+size: 512
+train:
+  _target_: training.data.TowelDataset
+  root: ${synthetic_root}
+  split: all
+  size: ${data.size}
+  channels: ${data.channels}
+  seed: ${seed}
+  max_depth_m: 2.0
+  cache_dir: null
+  limit: null
+  augmentation:
+    _target_: training.data.PaperAugmentation
+    blur_probability: 0.5
+    blur_sigma: [0.5, 2.0]
+    jitter_probability: 0.5
+    brightness: 0.3
+    contrast: 0.3
+    saturation: 0.3
+    hue: 0.3
+val: null

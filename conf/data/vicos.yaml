@@ -1,0 +1,34 @@
+# The real ViCoS Towel Dataset: paper train split for training, test split for validation;
+# 1920x1080 images resized (anisotropically) to 768x768, as the paper.
+channels: rgbd
+size: 768
+train:
+  _target_: training.data.TowelDataset
+  root: ${dataset_root}
+  split: train
+  size: ${data.size}
+  channels: ${data.channels}
+  seed: ${seed}
+  max_depth_m: 2.0
+  cache_dir: null
+  limit: null
+  augmentation:
+    _target_: training.data.PaperAugmentation
+    blur_probability: 0.5
+    blur_sigma: [0.5, 2.0]
+    jitter_probability: 0.5
+    brightness: 0.3
+    contrast: 0.3
+    saturation: 0.3
+    hue: 0.3
+val:
+  _target_: training.data.TowelDataset
+  root: ${dataset_root}
+  split: test
+  size: ${data.size}
+  channels: ${data.channels}
+  seed: ${seed}
+  max_depth_m: 2.0
+  cache_dir: null
+  limit: null
+  augmentation: null

@@ -1,0 +1,22 @@
+# @package _global_
+# CPU-scale training (used by training.demo): ImageNet MobileNetV2 (offline weights),
+# RGB-D at 256x256, a time budget, a higher learning rate for a short run.
+defaults:
+  - override /model: mobilenetv2
+  - override /data: synthetic
+
+name: cpu_demo
+data:
+  size: 256
+  train:
+    cache_dir: ${run_dir}/cache
+optim:
+  optimizer:
+    lr: 5.0e-4
+trainer:
+  epochs: 30
+  num_workers: 1
+  max_minutes: 15
+  eval_size: null
+  checkpoint_every_steps: 200
+  image_log_every_steps: 200

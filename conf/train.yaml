@@ -1,0 +1,50 @@
+# python -m training: train DenseRegNet (CeDiRNet-3DoF). Pick a recipe with experiment=...
+# (pretrain_synthetic, finetune_vicos, the Table II ablations, cpu_demo); see docs/training.md.
+defaults:
+  - model: mobilenetv2
+  - data: synthetic
+  - optim: adam_poly
+  - localizer: locnet
+  - experiment: null
+  - _self_
+
+name: default            # run name; checkpoints and logs go to run_dir
+run_dir: runs/${name}
+seed: 0
+dataset_root: data/vicos_towels   # the real ViCoS Towel Dataset (finetune experiments)
+synthetic_root: outputs/synthetic  # a simgen dataset (pretraining)
+
+# The paper's uncertainty-weighted L1 losses; the sigmas are learnable and optimised.
+loss:
+  _target_: training.losses.CeDiRNetLoss
+  uncertainty_weighting: true
+  predict_angle: ${model.predict_angle}
+
+# Arguments of training.train.Trainer (explicit, see its docstring).
+trainer:
+  epochs: 10
+  batch_size: 4
+  num_workers: 2
+  seed: ${seed}
+  device: auto             # auto: the (local) GPU when there is one, else CPU
+  amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU
+  resume: auto             # auto: continue from run_dir/last.pt when it exists; true: must; false: start over
+  init_from: null          # checkpoint whose model weights start this run (fine-tuning)
+  max_minutes: null        # time budget over all resumed segments (CPU runs)
+  max_steps: null          # stop after this global step (smoke tests); the LR schedule spans all epochs
+  validate_every_epochs: 1
+  checkpoint_every_steps: 500
+  log_every_steps: 20
+  image_log_every_steps: 500
+  peak_threshold: 0.1      # heatmap score of a detection (validation operating point)
+  eval_size: [768, 768]    # (width, height) of the evaluation resolution (paper: 768x768)
+  best_metric: f1@20px
+  grad_clip: null
+  progress: true
+  tensorboard: true
+
+hydra:
+  run:
+    dir: ${run_dir}/hydra/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

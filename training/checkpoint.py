@@ -1,0 +1,176 @@
+"""Checkpoints: the full training state, written atomically, loadable with weights_only=True.
+
+A checkpoint is a plain dict (tensors, numbers, strings, lists, dicts only, so
+``torch.load(path, weights_only=True)`` reads it without executing pickled code)::
+
+    format          "towelgrasp-checkpoint/1"
+    code_version    {"package": "0.1.0", "git": "<commit or 'unknown'>"}
+    model_config    the resolved model node (``_target_`` + arguments): rebuilds the network
+    config          the whole resolved run config (plain containers), for provenance
+    model           model state_dict
+    loss            loss state_dict (the learnable uncertainty weights)
+    optimizer, scheduler, scaler   their state_dicts (empty dicts when not used)
+    rng             {"torch": ByteTensor, "cuda": [ByteTensor...], "numpy": {...}, "python": [...]}
+    epoch, step, step_in_epoch     where training stands (the next step to run)
+    best_metric, metrics           the best validation score so far and the latest metrics
+
+last.pt is rewritten every ``checkpoint_every_steps`` and at each epoch end; best.pt when
+validation improves; a crash mid-write leaves the previous file intact.
+"""
+
+from __future__ import annotations
+
+import io
+import random
+import subprocess
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from dataset_contract.io import atomic_write_bytes
+
+FORMAT = "towelgrasp-checkpoint/1"
+REQUIRED_KEYS = ("format", "model_config", "model", "code_version")
+RESUME_KEYS = ("optimizer", "scheduler", "scaler", "rng", "epoch", "step", "step_in_epoch")
+
+#: Model-config keys that change how weights are initialised but not the architecture:
+#: a checkpoint trained with pretrained=offline loads into a pretrained=false network.
+NON_ARCHITECTURE_KEYS = frozenset({"pretrained"})
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint file is unreadable, incomplete or does not fit the requested model.
+
+    The message starts with the file's path."""
+
+    def __init__(self, path: str | Path, problem: str) -> None:
+        self.path = str(path)
+        super().__init__(f"{self.path}: {problem}")
+
+
+@lru_cache(maxsize=1)
+def code_version() -> dict[str, str]:
+    """Package version and git commit of the code that wrote a checkpoint."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        package = version("towelgrasp")
+    except PackageNotFoundError:
+        package = "unknown"
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                                cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        commit = "unknown"
+    return {"package": package, "git": commit}
+
+
+def capture_rng_state() -> dict[str, Any]:
+    """Every RNG that training draws from, as tensors and lists (weights_only-safe)."""
+    kind, keys, position, has_gauss, cached_gauss = np.random.get_state()
+    python_version, python_state, python_gauss = random.getstate()
+    state: dict[str, Any] = {
+        "torch": torch.get_rng_state(),
+        "numpy": {"kind": kind, "keys": torch.from_numpy(keys.astype(np.int64)), "position": int(position),
+                  "has_gauss": int(has_gauss), "cached_gauss": float(cached_gauss)},
+        "python": {"version": python_version, "state": list(python_state), "gauss": python_gauss},
+    }
+    if torch.cuda.is_available():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def restore_rng_state(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch"])
+    n = state["numpy"]
+    np.random.set_state((n["kind"], n["keys"].numpy().astype(np.uint32), n["position"], n["has_gauss"],
+                         n["cached_gauss"]))
+    p = state["python"]
+    random.setstate((p["version"], tuple(p["state"]), p["gauss"]))
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
+    """Serialise ``state`` to memory, then write it atomically (temp file + rename)."""
+    state = {"format": FORMAT, "code_version": code_version(), **state}
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu",
+                    require_resume_state: bool = False) -> dict[str, Any]:
+    """Read a checkpoint with ``weights_only=True`` and check that it is complete."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(path, "checkpoint file not found")
+    try:
+        state = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as exc:  # torch raises many types for truncated/corrupt/foreign files
+        raise CheckpointError(path, f"not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(state, dict):
+        raise CheckpointError(path, f"expected a dict checkpoint, got {type(state).__name__}")
+    required = REQUIRED_KEYS + (RESUME_KEYS if require_resume_state else ())
+    missing = [k for k in required if k not in state]
+    if missing:
+        raise CheckpointError(path, f"missing key(s) {missing}; is this a towelgrasp checkpoint "
+                                    f"({FORMAT})?")
+    if state["format"] != FORMAT:
+        raise CheckpointError(path, f"format {state['format']!r} is not {FORMAT!r}")
+    return state
+
+
+def architecture_differences(saved: dict[str, Any], requested: dict[str, Any]) -> list[str]:
+    """Human-readable differences between two model configs, ignoring weight-init keys."""
+    keys = (set(saved) | set(requested)) - NON_ARCHITECTURE_KEYS
+    return [f"{k}: checkpoint has {saved.get(k, '<absent>')!r}, config asks {requested.get(k, '<absent>')!r}"
+            for k in sorted(keys) if saved.get(k) != requested.get(k)]
+
+
+def check_model_config(path: str | Path, saved: dict[str, Any], requested: dict[str, Any]) -> None:
+    """Raise :class:`CheckpointError` naming every architecture key that differs."""
+    differences = architecture_differences(saved, requested)
+    if differences:
+        raise CheckpointError(path, "checkpoint does not match the model config:\n  " + "\n  ".join(differences))
+
+
+def load_model_weights(path: str | Path, module: torch.nn.Module, state_dict: dict[str, torch.Tensor],
+                       what: str = "model") -> None:
+    """``module.load_state_dict(strict)`` with an error that lists missing and unexpected keys."""
+    own = module.state_dict()
+    missing = [k for k in own if k not in state_dict]
+    unexpected = [k for k in state_dict if k not in own]
+    wrong_shape = [f"{k}: {tuple(state_dict[k].shape)} vs {tuple(v.shape)}" for k, v in own.items()
+                   if k in state_dict and tuple(state_dict[k].shape) != tuple(v.shape)]
+    if missing or unexpected or wrong_shape:
+        def short(items: list[str]) -> str:
+            return ", ".join(items[:6]) + (f" ... ({len(items)} in all)" if len(items) > 6 else "")
+
+        parts = [f"missing {short(missing)}" if missing else "", f"unexpected {short(unexpected)}" if unexpected else "",
+                 f"shape mismatch {short(wrong_shape)}" if wrong_shape else ""]
+        raise CheckpointError(path, f"{what} weights do not fit: " + "; ".join(p for p in parts if p))
+    module.load_state_dict(state_dict)
+
+
+def build_model_from_checkpoint(path: str | Path, map_location: str | torch.device = "cpu"
+                                ) -> tuple[torch.nn.Module, dict[str, Any]]:
+    """(model in eval mode with the checkpoint's weights, checkpoint dict).
+
+    The network is rebuilt from the checkpoint's own model config (with pretrained
+    weights switched off: the checkpoint's weights replace them anyway)."""
+    from hydra.utils import instantiate
+
+    state = load_checkpoint(path, map_location=map_location)
+    model_config = dict(state["model_config"])
+    if "pretrained" in model_config:
+        model_config["pretrained"] = False
+    try:
+        model = instantiate(model_config)
+    except Exception as exc:
+        raise CheckpointError(path, f"cannot rebuild the model from its stored config {model_config}: {exc}") from exc
+    load_model_weights(path, model, state["model"])
+    return model.eval(), state

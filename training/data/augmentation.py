@@ -1,0 +1,87 @@
+"""The paper's photometric augmentation, random per sample and reproducible from a seed.
+
+Each sample of each epoch gets its own generator, seeded from (seed, epoch, index). The
+reference implementation re-seeded one generator to the same value before every sample,
+so every image got the same "random" jitter; here two samples (or two epochs of the
+same sample) get independent draws, yet a rerun with the same seed reproduces them all,
+whichever DataLoader worker happens to load a sample.
+
+Only photometric changes are applied (blur, colour jitter), so the labels and the
+targets computed from them are unchanged.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import torch
+from torchvision.transforms.v2 import functional as F
+
+
+def sample_generator(seed: int, epoch: int, index: int) -> torch.Generator:
+    """A torch generator that is a pure function of (seed, epoch, index).
+
+    The three numbers are hashed (not added), so nearby triples give unrelated streams."""
+    digest = hashlib.blake2b(f"{seed}/{epoch}/{index}".encode(), digest_size=8).digest()
+    generator = torch.Generator()
+    generator.manual_seed(int.from_bytes(digest, "little") & ((1 << 63) - 1))
+    return generator
+
+
+def _uniform(generator: torch.Generator, low: float, high: float) -> float:
+    return float(low + (high - low) * torch.rand((), generator=generator))
+
+
+class PaperAugmentation:
+    """Gaussian blur (sigma in ``blur_sigma``) and colour jitter, each with probability p.
+
+    Colour jitter draws brightness, contrast and saturation factors in 1 +/- ``jitter``
+    and a hue shift in +/- ``hue`` (fraction of a turn), applied in a random order, like
+    torchvision's ColorJitter but with every draw taken from the given generator.
+    """
+
+    def __init__(self, blur_probability: float = 0.5, blur_sigma: tuple[float, float] = (0.5, 2.0),
+                 jitter_probability: float = 0.5, brightness: float = 0.3, contrast: float = 0.3,
+                 saturation: float = 0.3, hue: float = 0.3) -> None:
+        if not 0.0 <= hue <= 0.5:
+            raise ValueError(f"hue must be in [0, 0.5] (a fraction of a colour-wheel turn), got {hue}")
+        self.blur_probability = float(blur_probability)
+        self.blur_sigma = (float(blur_sigma[0]), float(blur_sigma[1]))
+        self.jitter_probability = float(jitter_probability)
+        self.brightness = float(brightness)
+        self.contrast = float(contrast)
+        self.saturation = float(saturation)
+        self.hue = float(hue)
+
+    def draw(self, generator: torch.Generator) -> dict[str, float | list[int] | None]:
+        """The random parameters for one sample (also what tests inspect)."""
+        params: dict[str, float | list[int] | None] = {"blur_sigma": None, "jitter_order": None}
+        if float(torch.rand((), generator=generator)) < self.blur_probability:
+            params["blur_sigma"] = _uniform(generator, *self.blur_sigma)
+        if float(torch.rand((), generator=generator)) < self.jitter_probability:
+            params["jitter_order"] = torch.randperm(4, generator=generator).tolist()
+            params["brightness"] = _uniform(generator, 1 - self.brightness, 1 + self.brightness)
+            params["contrast"] = _uniform(generator, 1 - self.contrast, 1 + self.contrast)
+            params["saturation"] = _uniform(generator, 1 - self.saturation, 1 + self.saturation)
+            params["hue"] = _uniform(generator, -self.hue, self.hue)
+        return params
+
+    def apply(self, image: torch.Tensor, params: dict) -> torch.Tensor:
+        """(3, H, W) float RGB in [0, 1] -> augmented image, same shape and range."""
+        if params.get("blur_sigma") is not None:
+            sigma = float(params["blur_sigma"])
+            kernel = 2 * int(round(3 * sigma)) + 1
+            image = F.gaussian_blur(image, kernel_size=[kernel, kernel], sigma=[sigma, sigma])
+        for op in params.get("jitter_order") or []:
+            if op == 0:
+                image = F.adjust_brightness(image, params["brightness"])
+            elif op == 1:
+                image = F.adjust_contrast(image, params["contrast"])
+            elif op == 2:
+                image = F.adjust_saturation(image, params["saturation"])
+            else:
+                image = F.adjust_hue(image, params["hue"])
+        return image.clamp_(0.0, 1.0)
+
+    def __call__(self, image: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        return self.apply(image, self.draw(generator))

@@ -1,0 +1,191 @@
+"""A torch Dataset over canonical towel datasets (synthetic and the real ViCoS one).
+
+Each item is the network input at the configured training size, the dense targets of
+training.targets, and the labels scaled to that size. Resizing is anisotropic, as in the
+paper (1920x1080 -> 768x768): corners are scaled per axis and angles are recomputed from
+both scaled label points, so labels and pixels stay consistent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from dataset_contract import DatasetError, Sample, filter_samples, load_depth_mm, load_rgb, open_dataset
+from dataset_contract.split_config import load_split, split_from_config
+from dataset_contract.splits import Split
+from training.data.augmentation import PaperAugmentation, sample_generator
+from training.data.cache import ResizedImageCache, cache_fingerprint
+from training.data.transforms import as_size, prepare_depth, resize_rgb, scale_points_corners, to_input_tensor
+
+CHANNEL_MODES = {"rgb": 3, "rgbd": 4}
+
+
+def resolve_split(split: str | Mapping[str, Any] | Split | None) -> Split | None:
+    """A split from its conf/split name, a config mapping, or a Split (None: every sample)."""
+    if split is None or isinstance(split, Split):
+        return split
+    if isinstance(split, str):
+        return load_split(split)
+    return split_from_config(dict(split))
+
+
+class TowelDataset(Dataset):
+    """Items for training and validation.
+
+    Args:
+        root: dataset folder in the canonical layout.
+        split: conf/split name ("train", "test", "novel_cloth", "all"...), a mapping with
+            name/include/exclude, or None for every sample.
+        size: network input size, int or (height, width).
+        channels: "rgb" or "rgbd" (depth as the 4th channel, normalised to [0, 1]).
+        augmentation: photometric augmentation, or None (validation).
+        seed: seed of the per-sample augmentation generators.
+        max_depth_m: depth mapped to 1.0 (see dataset_contract.normalise_depth).
+        cache_dir: folder for a disk cache of resized inputs (None: decode every time).
+        limit: keep only the first ``limit`` samples (quick runs, tests).
+        with_targets: compute the dense training targets (off for pure inference).
+
+    An item, for ``dataset[(epoch, index)]`` or ``dataset[index]`` (epoch 0)::
+
+        image      (C, H, W) float32   RGB in [0, 1] (+ depth in [0, 1])
+        targets    dict of training.targets tensors at (H, W)
+        corners    (N, 2) float32      x, y in network pixels
+        angles     (N,) float32        radians, ViCoS convention, in the resized image
+        index      int; key str; original_size (height, width) of the source image
+    """
+
+    def __init__(self, root: str | Path, split: str | Mapping[str, Any] | Split | None = "all",
+                 size: int | Sequence[int] = 512, channels: str = "rgbd",
+                 augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
+                 cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True) -> None:
+        if channels not in CHANNEL_MODES:
+            raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
+        self.root = Path(root)
+        self.split = resolve_split(split)
+        self.size = as_size(size)
+        self.channels = channels
+        self.augmentation = augmentation
+        self.seed = int(seed)
+        self.max_depth_m = float(max_depth_m)
+        self.with_targets = with_targets
+        self.samples: list[Sample] = filter_samples(open_dataset(self.root), self.split)
+        if limit is not None:
+            self.samples = self.samples[: int(limit)]
+        if not self.samples:
+            name = self.split.name if self.split else "all"
+            raise DatasetError(self.root, f"split {name!r} selects no samples")
+        if self.use_depth:
+            missing = next((s.depth_path for s in self.samples if not s.depth_path.is_file()), None)
+            if missing is not None:
+                raise DatasetError(missing, "depth file not found (RGB-D input needs depth; use data channels=rgb "
+                                            "for an RGB-only model)")
+        self._original_sizes: dict[int, tuple[int, int]] = {}
+        self.cache: ResizedImageCache | None = None
+        if cache_dir is not None:
+            self.cache = self._open_cache(Path(cache_dir))
+
+    @property
+    def use_depth(self) -> bool:
+        return self.channels == "rgbd"
+
+    @property
+    def in_channels(self) -> int:
+        return CHANNEL_MODES[self.channels]
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    # -- decoding -----------------------------------------------------------------------
+
+    def _decode(self, index: int) -> tuple[np.ndarray, np.ndarray | None, tuple[int, int]]:
+        """(rgb (h, w, 3) uint8, depth (h, w) float32 | None, original (height, width))."""
+        sample = self.samples[index]
+        rgb = load_rgb(sample.rgb_path)
+        original = rgb.shape[:2]
+        depth = None
+        if self.use_depth:
+            depth_mm = load_depth_mm(sample.depth_path)
+            if depth_mm.shape != original:
+                raise DatasetError(sample.depth_path, f"depth is {depth_mm.shape[1]}x{depth_mm.shape[0]} but the "
+                                                      f"image is {original[1]}x{original[0]}")
+            depth = prepare_depth(depth_mm, self.size, self.max_depth_m)
+        return resize_rgb(rgb, self.size), depth, original
+
+    def _open_cache(self, cache_dir: Path) -> ResizedImageCache:
+        keys = [s.key for s in self.samples]
+        name = cache_fingerprint(self.root, keys, self.size, self.use_depth, self.max_depth_m)
+        cache = ResizedImageCache(cache_dir / name)
+        sizes_file = cache.folder / "original_sizes.npy"
+        if not cache.complete:
+            sizes = np.zeros((len(self.samples), 2), dtype=np.int64)
+
+            def load(i: int) -> tuple[np.ndarray, np.ndarray | None]:
+                rgb, depth, original = self._decode(i)
+                sizes[i] = original
+                return rgb, depth
+
+            cache.folder.mkdir(parents=True, exist_ok=True)
+            np.save(sizes_file, sizes)  # placeholder so the file exists before done.json
+            cache.build(len(self.samples), self.size, self.use_depth, load, f"caching {self.root.name}")
+            np.save(sizes_file, sizes)
+        sizes = np.load(sizes_file)
+        self._original_sizes = {i: (int(h), int(w)) for i, (h, w) in enumerate(sizes)}
+        return cache
+
+    def load_resized(self, index: int) -> tuple[np.ndarray, np.ndarray | None, tuple[int, int]]:
+        if self.cache is not None:
+            rgb, depth = self.cache.read(index)
+            return rgb, depth, self._original_sizes[index]
+        return self._decode(index)
+
+    # -- items --------------------------------------------------------------------------
+
+    def labels(self, index: int, original_size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """((N, 2) corners, (N,) angles) of a sample in network pixels."""
+        return scale_points_corners(self.samples[index].points, original_size, self.size)
+
+    def __getitem__(self, item: int | tuple[int, int]) -> dict[str, Any]:
+        epoch, index = item if isinstance(item, tuple) else (0, item)
+        rgb, depth, original = self.load_resized(index)
+        if self.augmentation is not None:
+            image = torch.from_numpy(rgb).permute(2, 0, 1).float().div_(255.0)
+            image = self.augmentation(image, sample_generator(self.seed, epoch, index))
+            network_input = to_input_tensor(image, depth)
+        else:
+            network_input = to_input_tensor(rgb, depth)
+        corners, angles = self.labels(index, original)
+        item_out: dict[str, Any] = {
+            "image": network_input,
+            "corners": torch.as_tensor(corners, dtype=torch.float32).reshape(-1, 2),
+            "angles": torch.as_tensor(angles, dtype=torch.float32).reshape(-1),
+            "index": index,
+            "key": self.samples[index].key,
+            "original_size": original,
+        }
+        if self.with_targets:
+            from training.targets import make_targets
+
+            targets = make_targets(corners, angles, self.size[0], self.size[1])
+            item_out["targets"] = {k: torch.as_tensor(v) for k, v in targets.items()}
+        return item_out
+
+
+def collate(items: list[dict[str, Any]]) -> dict[str, Any]:
+    """Stack images and targets; keep per-image labels (variable length) as lists."""
+    batch: dict[str, Any] = {
+        "image": torch.stack([it["image"] for it in items]),
+        "corners": [it["corners"] for it in items],
+        "angles": [it["angles"] for it in items],
+        "index": torch.tensor([it["index"] for it in items]),
+        "key": [it["key"] for it in items],
+        "original_size": [it["original_size"] for it in items],
+    }
+    if "targets" in items[0]:
+        batch["targets"] = {k: torch.stack([it["targets"][k] for it in items]) for k in items[0]["targets"]}
+    return batch

@@ -1,0 +1,115 @@
+"""Geometry and tensor conversions shared by training and inference.
+
+Training and deployment must see images at the SAME scale (the reference implementation
+trained at 768x768 and inferred at full resolution, padded; we do not). Everything that
+maps between an original image and the network's input lives here, so the data loader
+and :class:`training.inference.GraspPointDetector` cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+import torch
+
+from dataset_contract import approach_angle, normalise_depth
+
+def as_size(size: int | Sequence[int]) -> tuple[int, int]:
+    """Normalise a configured size to (height, width)."""
+    if isinstance(size, int):
+        return int(size), int(size)
+    height, width = (int(v) for v in size)
+    return height, width
+
+
+def resize_rgb(rgb: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(H, W, 3) uint8 -> (h, w, 3) uint8; anisotropic, as the paper (1920x1080 -> 768x768).
+
+    Area interpolation when shrinking avoids the aliasing that would make a corner's
+    appearance depend on the source resolution."""
+    height, width = size
+    if rgb.shape[:2] == (height, width):
+        return rgb
+    shrinking = rgb.shape[0] * rgb.shape[1] > height * width
+    interpolation = cv2.INTER_AREA if shrinking else cv2.INTER_LINEAR
+    return cv2.resize(rgb, (width, height), interpolation=interpolation)
+
+
+def resize_depth(depth_normalised: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """(H, W) float32 depth in [0, 1] (invalid values already filled) -> (h, w) float32."""
+    height, width = size
+    if depth_normalised.shape == (height, width):
+        return depth_normalised.astype(np.float32, copy=False)
+    shrinking = depth_normalised.size > height * width
+    interpolation = cv2.INTER_AREA if shrinking else cv2.INTER_LINEAR
+    return cv2.resize(depth_normalised.astype(np.float32), (width, height), interpolation=interpolation)
+
+
+def prepare_depth(depth_mm: np.ndarray, size: tuple[int, int], max_depth_m: float) -> np.ndarray:
+    """Raw depth in millimetres -> network depth in [0, 1] at ``size`` (the paper's rule)."""
+    return resize_depth(normalise_depth(depth_mm, max_depth_m=max_depth_m), size)
+
+
+def scale_points(points: np.ndarray, original_size: tuple[int, int], size: tuple[int, int]) -> np.ndarray:
+    """Rows (x1, y1, x2, y2) in the original image -> the same rows in the resized image.
+
+    Both points of a label are scaled, so the approach angle computed from them turns
+    exactly as the image does under an anisotropic resize."""
+    (oh, ow), (h, w) = original_size, size
+    scale = np.array([w / ow, h / oh, w / ow, h / oh])
+    return np.asarray(points, dtype=np.float64).reshape(-1, 4) * scale
+
+
+def points_to_original(points_xy: np.ndarray, size: tuple[int, int], original_size: tuple[int, int]) -> np.ndarray:
+    """(K, 2) x, y in network pixels -> (K, 2) x, y in original image pixels.
+
+    Pixel centres map to pixel centres: x_orig = (x + 0.5) * W / w - 0.5."""
+    (h, w), (oh, ow) = size, original_size
+    p = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+    return np.stack([(p[:, 0] + 0.5) * ow / w - 0.5, (p[:, 1] + 0.5) * oh / h - 0.5], axis=1)
+
+
+def points_to_network(points_xy: np.ndarray, original_size: tuple[int, int], size: tuple[int, int]) -> np.ndarray:
+    """Inverse of :func:`points_to_original`."""
+    return points_to_original(points_xy, original_size, size)
+
+
+def angles_to_original(angles: np.ndarray, size: tuple[int, int], original_size: tuple[int, int]) -> np.ndarray:
+    """Approach angles (radians, ViCoS) read in the resized image -> the original image.
+
+    theta = atan2(dx, dy), so undoing an anisotropic resize scales the x- and
+    y-components of (sin, cos) by the inverse factors."""
+    (h, w), (oh, ow) = size, original_size
+    a = np.asarray(angles, dtype=np.float64)
+    rows = np.stack([np.sin(a) * ow / w, np.cos(a) * oh / h, np.zeros_like(a), np.zeros_like(a)], axis=-1)
+    return approach_angle(rows)
+
+
+def scale_points_corners(points: np.ndarray, original_size: tuple[int, int],
+                         size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Scaled labels as ((N, 2) corners x, y in network pixels, (N,) angles in radians).
+
+    Corners use the pixel-centre convention of :func:`points_to_network`; angles come from
+    both scaled label points, so they follow the resize."""
+    rows = scale_points(points, original_size, size)
+    corners = points_to_network(np.asarray(points, dtype=np.float64).reshape(-1, 4)[:, :2], original_size, size)
+    angles = approach_angle(rows) if len(rows) else np.zeros(0)
+    return corners, angles
+
+
+def to_input_tensor(rgb: np.ndarray | torch.Tensor, depth: np.ndarray | None) -> torch.Tensor:
+    """Network input (C, H, W) float32: RGB in [0, 1], then depth in [0, 1] if given.
+
+    ``rgb`` is (H, W, 3) uint8 or an already-augmented (3, H, W) float tensor in [0, 1].
+    ImageNet mean/std normalisation happens inside DenseRegNet (so ONNX exports and every
+    caller agree on it)."""
+    if isinstance(rgb, np.ndarray):
+        image = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).float().div_(255.0)
+    else:
+        image = rgb.float()
+    if depth is None:
+        return image.contiguous()
+    depth_t = torch.from_numpy(np.ascontiguousarray(depth, dtype=np.float32))[None]
+    return torch.cat([image, depth_t], dim=0).contiguous()

@@ -1,0 +1,257 @@
+"""Deployable inference: image in, grasp points (x, y, score, approach angle) out.
+
+:class:`GraspPointDetector` resizes an image of any size to the training resolution (the
+same anisotropic resize the data loader uses, so the network sees objects at the scale
+it was trained on: the reference implementation ran full resolution, padded, instead),
+runs DenseRegNet, the localizer (LocNet or voting), peak detection and the angle
+read-out, and maps points and angles back to the original image's pixels.
+
+Backends: "torch" (eager) or "onnx" (onnxruntime on the graph written by
+training.export_onnx, which holds DenseRegNet + localizer heatmap).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from dataset_contract import ImagePrediction
+from training.checkpoint import CheckpointError, build_model_from_checkpoint
+from training.data.transforms import (
+    angles_to_original,
+    as_size,
+    points_to_original,
+    prepare_depth,
+    resize_rgb,
+    to_input_tensor,
+)
+
+#: Peak-detection settings of the paper (REFERENCE.md section 3).
+DEFAULT_PEAKS: dict[str, Any] = {"window": 11, "border": 5, "blur_sigma": 1.0}
+
+
+@dataclass
+class Detections:
+    """Detected grasp points of one image, in ORIGINAL image pixels.
+
+    points (K, 2) x, y pixels; scores (K,) heatmap values (higher is surer);
+    angles (K,) approach angles in radians (ViCoS convention), or None when the model
+    predicts no orientation.
+    """
+
+    points: np.ndarray
+    scores: np.ndarray
+    angles: np.ndarray | None
+    image_size: tuple[int, int]  # (width, height) of the original image
+
+    def __len__(self) -> int:
+        return len(self.scores)
+
+    def to_prediction(self) -> ImagePrediction:
+        return ImagePrediction(points=self.points, scores=self.scores, angles=self.angles,
+                               image_size=self.image_size)
+
+
+def build_localizer_module(localizer: str | nn.Module | None, checkpoint: str | None = None) -> nn.Module:
+    """A localizer from its kind ("locnet", "voting"), or pass a module through."""
+    if isinstance(localizer, nn.Module):
+        return localizer.eval()
+    from training.localization import build_localizer
+
+    return build_localizer(kind=localizer or "locnet", checkpoint=checkpoint).eval()
+
+
+def decode_outputs(outputs: dict[str, torch.Tensor], heatmap: torch.Tensor, threshold: float,
+                   peak_options: dict[str, Any] | None = None
+                   ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
+    """Per image of a batch: (points (K, 2), scores (K,), angles (K,) or None) in NETWORK pixels.
+
+    ``heatmap`` (B, 1, H, W); ``outputs["orientation"]`` (B, 2, H, W) when predicted."""
+    from training.localization import detect_peaks, read_angles
+
+    options = {**DEFAULT_PEAKS, **(peak_options or {})}
+    peaks = detect_peaks(heatmap.float(), threshold, **options)
+    angles_list: list[Any] = [None] * len(peaks)
+    if "orientation" in outputs:
+        angles_list = read_angles(outputs["orientation"].float(), [torch.as_tensor(p) for p, _ in peaks])
+    decoded = []
+    for (points, scores), angles in zip(peaks, angles_list):
+        points_np = torch.as_tensor(points).detach().cpu().numpy().astype(np.float64).reshape(-1, 2)
+        scores_np = torch.as_tensor(scores).detach().cpu().numpy().astype(np.float64).reshape(-1)
+        angles_np = None if angles is None else torch.as_tensor(angles).detach().cpu().numpy().astype(np.float64)
+        decoded.append((points_np, scores_np, angles_np))
+    return decoded
+
+
+def to_original(points: np.ndarray, scores: np.ndarray, angles: np.ndarray | None, network_size: tuple[int, int],
+                original_size: tuple[int, int]) -> Detections:
+    """Map one image's decoded peaks from network pixels to the original (height, width)."""
+    return Detections(points=points_to_original(points, network_size, original_size), scores=scores,
+                      angles=None if angles is None else angles_to_original(angles, network_size, original_size),
+                      image_size=(int(original_size[1]), int(original_size[0])))
+
+
+@torch.no_grad()
+def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
+                    batch_size: int = 4, threshold: float = 0.1, peak_options: dict[str, Any] | None = None,
+                    num_workers: int = 0) -> dict[str, ImagePrediction]:
+    """Predictions for every item of a TowelDataset (no augmentation), keyed by dataset key."""
+    from torch.utils.data import DataLoader
+
+    from training.data.dataset import collate
+
+    device = torch.device(device)
+    was_training = model.training
+    model.eval()
+    loader = DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate)
+    predictions: dict[str, ImagePrediction] = {}
+    for batch in loader:
+        outputs = model(batch["image"].to(device))
+        heatmap = localizer(outputs["direction"][:, :2].float())
+        for key, original, decoded in zip(batch["key"], batch["original_size"],
+                                          decode_outputs(outputs, heatmap, threshold, peak_options)):
+            predictions[key] = to_original(*decoded, dataset.size, tuple(original)).to_prediction()
+    model.train(was_training)
+    return predictions
+
+
+def evaluate_model(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
+                   batch_size: int = 4, threshold: float = 0.1, eval_size: Sequence[int] | None = None,
+                   candidate_threshold: float | None = None) -> dict[str, float]:
+    """Validation metrics (evaluation package) of a model on a dataset, as flat floats.
+
+    Peaks are kept down to ``candidate_threshold`` (default: threshold / 4) so the
+    evaluator's score sweep can find the best operating point; the headline metrics use
+    ``threshold``."""
+    from evaluation import evaluate_predictions
+
+    candidates = threshold / 4 if candidate_threshold is None else candidate_threshold
+    predictions = predict_dataset(model, localizer, dataset, device, batch_size=batch_size, threshold=candidates)
+    results = evaluate_predictions(dataset.samples, predictions, eval_size=tuple(eval_size) if eval_size else None,
+                                   score_threshold=threshold, breakdown_tags=())
+    return {k: float(v) for k, v in results["metrics"].items() if isinstance(v, int | float)}
+
+
+class OnnxDenseRegNet:
+    """onnxruntime session of an exported DenseRegNet + localizer (see training.export_onnx);
+    called like the torch pair, it returns (outputs dict, heatmap) as torch tensors."""
+
+    def __init__(self, path: str | Path, threads: int | None = None) -> None:
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        if threads:
+            options.intra_op_num_threads = int(threads)
+        if not Path(path).is_file():
+            raise FileNotFoundError(f"{path}: ONNX model not found (write it with python -m training.export_onnx)")
+        self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+        self.output_names = [o.name for o in self.session.get_outputs()]
+
+    def __call__(self, image: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        values = self.session.run(None, {"image": image.detach().cpu().numpy().astype(np.float32)})
+        named = {name: torch.from_numpy(v) for name, v in zip(self.output_names, values)}
+        heatmap = named.pop("heatmap")
+        return named, heatmap
+
+
+class GraspPointDetector:
+    """Detect towel corners (grasp points) and approach angles in RGB or RGB-D images.
+
+    Build it with :meth:`from_checkpoint`; call :meth:`predict` per image.
+
+    Args:
+        model: DenseRegNet in eval mode (ignored with an ONNX ``runner``).
+        localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W).
+        size: training (height, width); channels: "rgb" or "rgbd"; max_depth_m: depth scale.
+        threshold: minimum heatmap score of a detection.
+        runner: optional ONNX runner replacing model + localizer.
+    """
+
+    def __init__(self, model: nn.Module | None, localizer: nn.Module | None, size: int | Sequence[int],
+                 channels: str, max_depth_m: float = 2.0, threshold: float = 0.1, device: str | torch.device = "cpu",
+                 peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None) -> None:
+        self.device = torch.device(device)
+        self.model = model.to(self.device).eval() if model is not None else None
+        self.localizer = localizer.to(self.device).eval() if localizer is not None else None
+        self.size = as_size(size)
+        self.channels = channels
+        self.max_depth_m = float(max_depth_m)
+        self.threshold = float(threshold)
+        self.peak_options = peak_options
+        self.runner = runner
+        if runner is None and (self.model is None or self.localizer is None):
+            raise ValueError("GraspPointDetector needs a model and a localizer, or an ONNX runner")
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, device: str | torch.device = "cpu",
+                        localizer: str | nn.Module | None = None, localizer_checkpoint: str | None = None,
+                        threshold: float | None = None, backend: str = "torch", onnx_path: str | Path | None = None,
+                        peak_options: dict[str, Any] | None = None) -> GraspPointDetector:
+        """Load a training checkpoint (weights_only=True).
+
+        ``localizer``: None uses the one the model was trained with (the run config's
+        localizer node), else "locnet", "voting" or a module. ``threshold``: None uses the
+        run's validation peak threshold. ``backend="onnx"`` runs ``onnx_path`` (default:
+        the checkpoint path with .onnx) with onnxruntime.
+        """
+        if backend not in ("torch", "onnx"):
+            raise ValueError(f"backend must be 'torch' or 'onnx', got {backend!r}")
+        model, state = build_model_from_checkpoint(path, map_location="cpu")
+        data = state.get("data")
+        if not data:
+            raise CheckpointError(path, "checkpoint has no 'data' entry (input size and channels)")
+        config = state.get("config") or {}
+        localizer_module = cls._localizer(localizer, localizer_checkpoint, config)
+        if threshold is None:
+            threshold = float((config.get("trainer") or {}).get("peak_threshold", 0.1))
+        runner = None
+        if backend == "onnx":
+            runner = OnnxDenseRegNet(onnx_path or Path(path).with_suffix(".onnx"))
+        return cls(model, localizer_module, size=data["size"], channels=data["channels"],
+                   max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
+                   peak_options=peak_options, runner=runner)
+
+    @staticmethod
+    def _localizer(localizer: str | nn.Module | None, checkpoint: str | None, config: dict[str, Any]) -> nn.Module:
+        if localizer is None and isinstance(config.get("localizer"), dict):
+            from hydra.utils import instantiate
+
+            return instantiate(config["localizer"]).eval()
+        return build_localizer_module(localizer, checkpoint)
+
+    def preprocess(self, rgb: np.ndarray, depth: np.ndarray | None) -> torch.Tensor:
+        """(H, W, 3) uint8 RGB (+ (H, W) depth in mm) -> (1, C, h, w) network input."""
+        rgb = np.asarray(rgb)
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+            raise ValueError(f"rgb must be a (H, W, 3) uint8 array, got {rgb.dtype} {rgb.shape}")
+        depth_input = None
+        if self.channels == "rgbd":
+            if depth is None:
+                raise ValueError("this detector was trained on RGB-D: pass depth= (H, W) in millimetres")
+            depth = np.asarray(depth)
+            if depth.shape != rgb.shape[:2]:
+                raise ValueError(f"depth shape {depth.shape} does not match the image {rgb.shape[:2]}")
+            depth_input = prepare_depth(depth, self.size, self.max_depth_m)
+        return to_input_tensor(resize_rgb(rgb, self.size), depth_input)[None]
+
+    @torch.no_grad()
+    def forward(self, image: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+        """(B, C, h, w) -> (DenseRegNet outputs, heatmap (B, 1, h, w))."""
+        if self.runner is not None:
+            return self.runner(image)
+        outputs = self.model(image.to(self.device))
+        return outputs, self.localizer(outputs["direction"][:, :2].float())
+
+    @torch.no_grad()
+    def predict(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Detections:
+        """Detections for one image; points and angles in the image's own pixels."""
+        image = self.preprocess(rgb, depth)
+        outputs, heatmap = self.forward(image)
+        points, scores, angles = decode_outputs(outputs, heatmap, self.threshold, self.peak_options)[0]
+        return to_original(points, scores, angles, self.size, tuple(np.asarray(rgb).shape[:2]))

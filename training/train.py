@@ -1,0 +1,407 @@
+"""The DenseRegNet training loop: AMP, DDP, atomic checkpoints, exact resume, validation.
+
+``run(cfg)`` (called by ``python -m training``) builds every object from its config node
+and hands them to :class:`Trainer`, which never sees the config itself. The loop:
+
+* optimises the model AND the loss's learnable uncertainty weights (the reference
+  implementation left the latter out of the optimizer, so they never moved);
+* steps the polynomial LR schedule per iteration over the whole planned run
+  (``epochs`` x steps per epoch), so a run stopped early or resumed keeps its schedule;
+* writes last.pt atomically with the full state (see training.checkpoint) and resumes
+  from it exactly: same sample order, same augmentation, same dropout masks;
+* validates through the evaluation package and keeps best.pt;
+* stops cleanly at a time budget (``max_minutes``), counted over resumed segments too.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from collections.abc import Callable
+from contextlib import nullcontext
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+from tqdm import tqdm
+
+from training.checkpoint import (
+    CheckpointError,
+    capture_rng_state,
+    check_model_config,
+    load_checkpoint,
+    load_model_weights,
+    restore_rng_state,
+    save_checkpoint,
+)
+from training.data import TowelDataset, build_loader
+from training.data.dataset import CHANNEL_MODES
+from training.distributed import (
+    DistributedContext,
+    barrier,
+    broadcast_flag,
+    cleanup_distributed,
+    local_rank_from_env,
+    pick_device,
+    setup_distributed,
+)
+
+LAST = "last.pt"
+BEST = "best.pt"
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+class TrainingModule(nn.Module):
+    """The network and its loss as one module, so DDP also averages the gradients of the
+    loss's learnable uncertainty weights across processes."""
+
+    def __init__(self, model: nn.Module, loss: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+        self.loss = loss
+
+    def forward(self, image: torch.Tensor, targets: dict[str, torch.Tensor]
+                ) -> tuple[torch.Tensor, dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+        outputs = self.model(image)
+        loss, parts = self.loss({k: v.float() for k, v in outputs.items()}, targets)
+        return loss, parts, outputs
+
+
+@dataclass(frozen=True)
+class AmpSettings:
+    """Mixed precision: bf16 on GPUs that support it (no scaler needed), fp16 with a
+    GradScaler on older GPUs, off on CPU (CPU autocast is slower than fp32 here)."""
+
+    enabled: bool
+    dtype: torch.dtype
+    use_scaler: bool
+
+    @staticmethod
+    def resolve(mode: str, device: torch.device) -> AmpSettings:
+        if mode not in ("auto", "off", "bf16", "fp16"):
+            raise ValueError(f"amp must be auto, off, bf16 or fp16, got {mode!r}")
+        if device.type != "cuda" or mode == "off":
+            if mode in ("bf16", "fp16") and device.type != "cuda":
+                raise ValueError(f"amp={mode} needs a CUDA device; use amp=auto or amp=off on {device}")
+            return AmpSettings(False, torch.float32, False)
+        if mode == "auto":
+            mode = "bf16" if torch.cuda.is_bf16_supported() else "fp16"
+        return AmpSettings(True, torch.bfloat16 if mode == "bf16" else torch.float16, mode == "fp16")
+
+
+def sigma_values(loss: nn.Module) -> dict[str, float]:
+    """The loss's learnable uncertainty parameters as plain numbers, for logging."""
+    return {name: float(p.detach().float().mean()) for name, p in loss.named_parameters()}
+
+
+def field_image(field: torch.Tensor) -> torch.Tensor:
+    """(2, H, W) unit-vector field -> (3, H, W) colour image in [0, 1] for TensorBoard:
+    red = x component, green = y component, blue constant."""
+    x, y = field[0].float(), field[1].float()
+    return torch.stack([(x + 1) / 2, (y + 1) / 2, torch.full_like(x, 0.5)]).clamp(0, 1)
+
+
+class Trainer:
+    """Train DenseRegNet with explicit arguments (see ``run`` for how a config fills them).
+
+    Args:
+        model: DenseRegNet; ``model_config`` is its resolved config, stored in checkpoints.
+        loss: CeDiRNetLoss (its parameters are optimised too).
+        train_set / val_set: TowelDataset items (val_set None: no validation).
+        make_optimizer: params -> optimizer.  make_scheduler: (optimizer, total_steps) -> scheduler.
+        localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W), frozen; used for validation
+            and the TensorBoard heatmap images.
+        run_dir: where last.pt, best.pt, tensorboard/ and metrics go.
+        resume: "auto" (resume from run_dir/last.pt when it exists), True (must exist), False.
+        init_from: checkpoint whose model weights start the run (fine-tuning).
+        max_minutes: stop after this much training time (all resumed segments together).
+        max_steps: stop after this global step (tests, smoke runs); the LR schedule still
+            spans ``epochs``.
+    """
+
+    def __init__(self, model: nn.Module, loss: nn.Module, model_config: dict[str, Any], train_set: TowelDataset,
+                 val_set: TowelDataset | None, make_optimizer: Callable[..., torch.optim.Optimizer],
+                 make_scheduler: Callable[..., Any], run_dir: str | Path, localizer: nn.Module | None = None,
+                 config: dict[str, Any] | None = None, epochs: int = 10, batch_size: int = 4, num_workers: int = 0,
+                 seed: int = 0, device: str = "auto", amp: str = "auto", resume: bool | str = "auto",
+                 init_from: str | None = None, max_minutes: float | None = None, max_steps: int | None = None,
+                 validate_every_epochs: int = 1, checkpoint_every_steps: int = 500, log_every_steps: int = 20,
+                 image_log_every_steps: int = 500, peak_threshold: float = 0.1, eval_size: tuple[int, int] | None = None,
+                 best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
+                 tensorboard: bool = True) -> None:
+        self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))
+        self.device = pick_device(device, self.context.local_rank)
+        self.amp = AmpSettings.resolve(amp, self.device)
+        self.run_dir = Path(run_dir)
+        self.model_config = model_config
+        self.config = config or {}
+        self.train_set, self.val_set = train_set, val_set
+        self.epochs, self.batch_size, self.seed = int(epochs), int(batch_size), int(seed)
+        self.max_minutes, self.max_steps = max_minutes, max_steps
+        self.validate_every_epochs = validate_every_epochs
+        self.checkpoint_every_steps = checkpoint_every_steps
+        self.log_every_steps, self.image_log_every_steps = log_every_steps, image_log_every_steps
+        self.peak_threshold, self.eval_size = peak_threshold, (tuple(eval_size) if eval_size else None)
+        self.best_metric_name = best_metric
+        self.grad_clip = grad_clip
+        self.progress = progress and self.context.is_main
+        expected_channels = model_config.get("in_channels")
+        if expected_channels is not None and CHANNEL_MODES[train_set.channels] != expected_channels:
+            raise ValueError(f"data channels={train_set.channels!r} gives {CHANNEL_MODES[train_set.channels]} "
+                             f"input channels but model.in_channels={expected_channels}; set both (rgb <-> 3, "
+                             "rgbd <-> 4)")
+
+        self.module = TrainingModule(model, loss).to(self.device)
+        self.localizer = localizer.to(self.device).eval() if localizer is not None else None
+        if self.localizer is not None:
+            for p in self.localizer.parameters():
+                p.requires_grad_(False)
+        self.loader, self.sampler = build_loader(train_set, self.batch_size, shuffle=True, seed=self.seed,
+                                                 num_workers=num_workers, rank=self.context.rank,
+                                                 world_size=self.context.world_size)
+        self.steps_per_epoch = math.ceil(self.sampler.per_rank / self.batch_size)
+        self.total_steps = self.epochs * self.steps_per_epoch
+        self.optimizer = make_optimizer(params=list(self.module.parameters()))
+        self.scheduler = make_scheduler(optimizer=self.optimizer, total_iters=self.total_steps)
+        self.scaler = torch.amp.GradScaler("cuda", enabled=self.amp.use_scaler)
+        self.epoch = self.step = self.step_in_epoch = 0
+        self.elapsed_seconds = 0.0
+        self.best_metric = -math.inf
+        self.metrics: dict[str, float] = {}
+        self.finished = False
+
+        last = self.run_dir / LAST
+        if resume not in ("auto", True, False):
+            raise ValueError(f"resume must be auto, true or false, got {resume!r}")
+        if resume is True and not last.is_file():
+            raise CheckpointError(last, "resume=true but there is no checkpoint to resume from")
+        if resume in ("auto", True) and last.is_file():
+            self._resume(last)
+        elif init_from:
+            self._init_weights(Path(init_from))
+
+        self.parallel = self.module
+        if self.context.enabled:
+            self.parallel = nn.parallel.DistributedDataParallel(
+                self.module, device_ids=[self.device.index] if self.device.type == "cuda" else None)
+        self.writer = None
+        if tensorboard and self.context.is_main:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.writer = SummaryWriter(str(self.run_dir / "tensorboard"))
+
+    # -- state --------------------------------------------------------------------------
+
+    def _init_weights(self, path: Path) -> None:
+        state = load_checkpoint(path)
+        check_model_config(path, state["model_config"], self.model_config)
+        load_model_weights(path, self.module.model, state["model"])
+
+    def _resume(self, path: Path) -> None:
+        state = load_checkpoint(path, map_location=self.device, require_resume_state=True)
+        check_model_config(path, state["model_config"], self.model_config)
+        load_model_weights(path, self.module.model, state["model"])
+        load_model_weights(path, self.module.loss, state["loss"], what="loss")
+        if state.get("total_steps") not in (None, self.total_steps):
+            raise CheckpointError(path, f"the run planned {state['total_steps']} steps but this config plans "
+                                        f"{self.total_steps} (epochs, batch size or dataset changed); use a new "
+                                        "run_dir or resume=false")
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.scheduler.load_state_dict(state["scheduler"])
+        if state["scaler"]:
+            self.scaler.load_state_dict(state["scaler"])
+        restore_rng_state(state["rng"])
+        self.epoch, self.step, self.step_in_epoch = int(state["epoch"]), int(state["step"]), int(state["step_in_epoch"])
+        self.elapsed_seconds = float(state.get("elapsed_seconds", 0.0))
+        self.best_metric = float(state.get("best_metric", -math.inf))
+        self.metrics = dict(state.get("metrics", {}))
+        self.finished = bool(state.get("finished", False))
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "model_config": self.model_config, "config": self.config,
+            "model": self.module.model.state_dict(), "loss": self.module.loss.state_dict(),
+            "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
+            "scaler": self.scaler.state_dict() if self.amp.use_scaler else {},
+            "rng": capture_rng_state(), "epoch": self.epoch, "step": self.step,
+            "step_in_epoch": self.step_in_epoch, "total_steps": self.total_steps,
+            "elapsed_seconds": self.elapsed_seconds, "best_metric": self.best_metric,
+            "metrics": self.metrics, "finished": self.finished,
+            "data": {"size": list(self.train_set.size), "channels": self.train_set.channels,
+                     "max_depth_m": self.train_set.max_depth_m},
+        }
+
+    def save(self, name: str = LAST) -> None:
+        if self.context.is_main:
+            save_checkpoint(self.run_dir / name, self.state_dict())
+        barrier(self.context)
+
+    # -- loop ---------------------------------------------------------------------------
+
+    def _autocast(self):
+        if not self.amp.enabled:
+            return nullcontext()
+        return torch.autocast(device_type=self.device.type, dtype=self.amp.dtype)
+
+    def train_step(self, batch: dict[str, Any]) -> tuple[float, dict[str, float], dict[str, torch.Tensor]]:
+        """One optimiser step on a batch; returns (loss, loss parts, outputs)."""
+        image = batch["image"].to(self.device, non_blocking=True)
+        targets = {k: v.to(self.device, non_blocking=True) for k, v in batch["targets"].items()}
+        self.optimizer.zero_grad(set_to_none=True)
+        with self._autocast():
+            loss, parts, outputs = self.parallel(image, targets)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"loss is {loss.item()} at step {self.step} (epoch {self.epoch}); lower the "
+                                     "learning rate or check the data")
+        self.scaler.scale(loss).backward()
+        if self.grad_clip:
+            self.scaler.unscale_(self.optimizer)
+            nn.utils.clip_grad_norm_(self.module.parameters(), self.grad_clip)
+        self.scaler.step(self.optimizer)
+        self.scaler.update()
+        self.scheduler.step()
+        return float(loss.detach()), {k: float(v.detach()) for k, v in parts.items()}, outputs
+
+    def _out_of_budget(self, segment_start: float, segment_base: float) -> bool:
+        over = False
+        if self.max_steps is not None and self.step >= self.max_steps:
+            over = True
+        if self.max_minutes is not None and segment_base + time.monotonic() - segment_start >= 60 * self.max_minutes:
+            over = True
+        return broadcast_flag(over, self.context, self.device)
+
+    def fit(self) -> dict[str, float]:
+        """Train until the planned epochs, the step limit or the time budget; returns metrics."""
+        if self.finished or self.step >= self.total_steps:
+            self.finished = True
+            return self.metrics
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        segment_start, segment_base = time.monotonic(), self.elapsed_seconds
+        stopped = False
+        try:
+            while self.epoch < self.epochs and not stopped:
+                self.module.train()
+                self.sampler.set_epoch(self.epoch, skip=self.step_in_epoch * self.batch_size)
+                bar = tqdm(self.loader, desc=f"epoch {self.epoch + 1}/{self.epochs}", unit="batch",
+                           initial=self.step_in_epoch, total=self.steps_per_epoch, disable=not self.progress,
+                           dynamic_ncols=True)
+                for batch in bar:
+                    loss, parts, outputs = self.train_step(batch)
+                    self.step += 1
+                    self.step_in_epoch += 1
+                    self.elapsed_seconds = segment_base + time.monotonic() - segment_start
+                    self._log_step(loss, parts, batch, outputs)
+                    bar.set_postfix(loss=f"{loss:.4f}", lr=f"{self.scheduler.get_last_lr()[0]:.2e}")
+                    if self._out_of_budget(segment_start, segment_base):
+                        stopped = True
+                        break
+                    if self.checkpoint_every_steps and self.step % self.checkpoint_every_steps == 0:
+                        self.save()
+                bar.close()
+                if not stopped or self.step_in_epoch >= self.steps_per_epoch:
+                    self.epoch += 1
+                    self.step_in_epoch = 0
+                    if self.val_set is not None and (self.epoch % self.validate_every_epochs == 0
+                                                     or self.epoch == self.epochs):
+                        self.validate()
+                self.save()
+            self.finished = self.epoch >= self.epochs
+            if self.finished and self.val_set is not None and not self.metrics:
+                self.validate()
+            self.save()
+        finally:
+            if self.writer is not None:
+                self.writer.close()
+            cleanup_distributed(self.context)
+        return self.metrics
+
+    # -- validation and logging ---------------------------------------------------------
+
+    def validate(self) -> dict[str, float]:
+        """Evaluate on the validation set (rank 0 predicts; others wait) and keep best.pt."""
+        if self.val_set is None or self.localizer is None:
+            return self.metrics
+        if self.context.is_main:
+            from training.inference import evaluate_model
+
+            metrics = evaluate_model(self.module.model, self.localizer, self.val_set, self.device,
+                                     batch_size=self.batch_size, threshold=self.peak_threshold,
+                                     eval_size=self.eval_size)
+            metrics = {f"val/{k}": v for k, v in metrics.items()}
+            self.metrics = {**metrics, "epoch": float(self.epoch), "step": float(self.step)}
+            if self.writer is not None:
+                for key, value in metrics.items():
+                    if isinstance(value, float) and math.isfinite(value):
+                        self.writer.add_scalar(key, value, self.step)
+            score = metrics.get(f"val/{self.best_metric_name}", float("nan"))
+            if math.isfinite(score) and score > self.best_metric:
+                self.best_metric = score
+                save_checkpoint(self.run_dir / BEST, self.state_dict())
+            tqdm.write(f"[validation] epoch {self.epoch} step {self.step}: "
+                       + ", ".join(f"{k}={v:.4f}" for k, v in metrics.items() if isinstance(v, float)))
+        barrier(self.context)
+        self.module.train()
+        return self.metrics
+
+    def _log_step(self, loss: float, parts: dict[str, float], batch: dict[str, Any],
+                  outputs: dict[str, torch.Tensor]) -> None:
+        if self.writer is None:
+            return
+        if self.log_every_steps and self.step % self.log_every_steps == 0:
+            self.writer.add_scalar("train/loss", loss, self.step)
+            for key, value in parts.items():
+                self.writer.add_scalar(f"train/{key}", value, self.step)
+            for key, value in sigma_values(self.module.loss).items():
+                self.writer.add_scalar(f"uncertainty/{key}", value, self.step)
+            self.writer.add_scalar("train/lr", self.scheduler.get_last_lr()[0], self.step)
+        if self.image_log_every_steps and self.step % self.image_log_every_steps == 0:
+            with torch.no_grad():
+                predicted = outputs["direction"][0, :2].detach().float().cpu()
+                true = batch["targets"]["direction"][0, :2].float()
+                self.writer.add_image("fields/direction_predicted", field_image(predicted), self.step)
+                self.writer.add_image("fields/direction_true", field_image(true), self.step)
+                if "orientation" in outputs and "orientation" in batch["targets"]:
+                    self.writer.add_image("fields/orientation_predicted",
+                                          field_image(outputs["orientation"][0].detach().float().cpu()), self.step)
+                    self.writer.add_image("fields/orientation_true",
+                                          field_image(batch["targets"]["orientation"][0].float()), self.step)
+                if self.localizer is not None:
+                    heatmap = self.localizer(outputs["direction"][:1, :2].detach().float())[0]
+                    self.writer.add_image("fields/heatmap", (heatmap / heatmap.max().clamp(min=1e-6)).cpu(),
+                                          self.step)
+                self.writer.add_image("input/rgb", batch["image"][0, :3].clamp(0, 1), self.step)
+
+
+def run(cfg: Any) -> dict[str, float]:
+    """Build everything from the composed config and train (``python -m training``)."""
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    seed_everything(int(cfg.seed))
+    model_config = OmegaConf.to_container(cfg.model, resolve=True)
+    model = instantiate(cfg.model)
+    loss = instantiate(cfg.loss)
+    localizer = instantiate(cfg.localizer) if cfg.get("localizer") is not None else None
+    train_set = instantiate(cfg.data.train)
+    val_set = instantiate(cfg.data.val) if cfg.data.get("val") is not None else None
+    trainer = Trainer(
+        model=model, loss=loss, model_config=model_config, train_set=train_set, val_set=val_set,
+        make_optimizer=instantiate(cfg.optim.optimizer, _partial_=True),
+        make_scheduler=instantiate(cfg.optim.scheduler, _partial_=True),
+        localizer=localizer, run_dir=cfg.run_dir, config=OmegaConf.to_container(cfg, resolve=True),
+        **OmegaConf.to_container(cfg.trainer, resolve=True),
+    )
+    metrics = trainer.fit()
+    if trainer.context.is_main:
+        tqdm.write(f"[train] finished={trainer.finished} epoch={trainer.epoch} step={trainer.step} "
+                   f"elapsed={trainer.elapsed_seconds / 60:.1f} min; checkpoints in {trainer.run_dir}")
+    return metrics
