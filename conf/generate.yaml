@@ -18,6 +18,9 @@ shard: 0        # this process generates indices i with i % num_shards == shard
 num_shards: 1
 workers: 1      # local worker processes
 start: 0        # first sample index (lets several runs extend one dataset)
+max_attempts: 5 # attempts per index before it is recorded as failed (rejections are counted by reason)
+index_every_s: 60  # rebuild annotations.json/manifest.json this often, so a killed run stays consistent
+progress: true  # tqdm progress bar (samples/s, ETA)
 
 # The sampler object, built by hydra.utils.instantiate from the groups above.
 sampler:

@@ -7,6 +7,7 @@ a killed or sharded job resumable by simply rerunning it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,10 @@ def write_sample(root: str | Path, stem: str, rgb: np.ndarray, points: np.ndarra
     if mask is not None:
         atomic_save_image(paths["mask"], (np.asarray(mask) > 0).astype(np.uint8) * 255)
     if instance is not None:
-        atomic_save_image(paths["instance"], np.asarray(instance).astype(np.uint8))
+        # 8-bit when the ids fit (the common case), 16-bit PNG otherwise so ids never wrap.
+        ids = np.asarray(instance)
+        wide = ids.size > 0 and int(ids.max()) > 255
+        atomic_save_image(paths["instance"], ids.astype(np.uint16 if wide else np.uint8))
     key = paths["rgb"].relative_to(Path(root)).as_posix()
     record = dict(meta or {})
     record["key"] = key
@@ -57,21 +61,27 @@ def completed_meta_files(root: str | Path) -> list[Path]:
     return sorted(Path(root).glob("**/meta/*.json"))
 
 
-def rebuild_index(root: str | Path, manifest: dict[str, Any]) -> int:
+def rebuild_index(root: str | Path, manifest: dict[str, Any],
+                  summarize: Callable[[list[dict[str, Any]]], dict[str, Any]] | None = None) -> int:
     """Rebuild annotations.json and manifest.json from every finished sample's meta file.
 
-    Sample tags found under ``meta['tags']`` go to ``manifest['sample_tags']``. Returns
-    the number of samples indexed.
+    Sample tags found under ``meta['tags']`` go to ``manifest['sample_tags']``. When
+    ``summarize`` is given it receives every meta record (read once, here) and the dict
+    it returns is merged into the manifest, so dataset-wide statistics come from the same
+    scan as the index. Returns the number of samples indexed.
     """
     root = Path(root)
     annotations: dict[str, Any] = {}
     sample_tags: dict[str, dict[str, str]] = {}
+    metas: list[dict[str, Any]] = []
     for meta_path in completed_meta_files(root):
         meta = read_json(meta_path)
+        metas.append(meta)
         annotations[meta["key"]] = {"points": meta["points"]}
         if meta.get("tags"):
             sample_tags[meta["key"]] = {k: str(v) for k, v in meta["tags"].items()}
+    extra = summarize(metas) if summarize is not None else {}
     atomic_write_json(root / ANNOTATIONS_FILE, dict(sorted(annotations.items())), indent=None)
-    atomic_write_json(root / MANIFEST_FILE, {**manifest, "num_samples": len(annotations),
+    atomic_write_json(root / MANIFEST_FILE, {**manifest, **extra, "num_samples": len(annotations),
                                              "sample_tags": sample_tags})
     return len(annotations)

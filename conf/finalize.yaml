@@ -1,0 +1,13 @@
+# python -m simgen.finalize DATASET: rebuild annotations.json and manifest.json of a
+# generated dataset from its meta files (after a cluster run, or after killing shards).
+# Only run it when no shard is writing to the folder: it deletes partial samples.
+defaults:
+  - override hydra/job_logging: stdout
+  - _self_
+
+dataset: ???
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .

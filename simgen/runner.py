@@ -1,0 +1,222 @@
+"""Generate a synthetic towel dataset: shards, resume, a local worker pool, the index.
+
+``python -m simgen`` calls :func:`run`, which turns the config into explicit arguments
+for :func:`generate_dataset`. Guarantees, all derived from files on disk:
+
+- Sample i is a pure function of (seed, i): the sampler seeds itself from them, so a
+  shard, a worker or a rerun produces the very same files for index i.
+- Resume: an index whose meta file (written last) or rejection record exists is
+  skipped; partial files of an interrupted sample are deleted and regenerated.
+- Shards (``i % num_shards == shard``) can write one folder concurrently: each writes
+  only its own samples and its own summary; the shared annotations.json and
+  manifest.json are rebuilt from the meta files under a lock and replaced atomically,
+  periodically and at the end, so a killed run leaves a consistent dataset.
+- Workers write their samples themselves (the images never cross a pipe, and JPEG/PNG
+  encoding runs in parallel); the parent only collects small per-sample results.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing
+import multiprocessing.util
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dataset_contract.writer import write_sample
+from simgen.dataset_index import (
+    append_shard_summary,
+    check_compatible,
+    config_fingerprint,
+    is_done,
+    refresh_index,
+    remove_stale_files,
+    sample_stem,
+    to_jsonable,
+    write_rejection_record,
+)
+from simgen.progress import ProgressBar, RunStats, SampleResult, format_summary
+from simgen.version import GENERATOR_VERSION
+
+log = logging.getLogger(__name__)
+
+#: Config keys that only steer a run; they never change a sample's content.
+RUN_CONTROL_KEYS = ("n", "out", "shard", "num_shards", "workers", "start", "max_attempts",
+                    "index_every_s", "progress")
+
+
+def shard_indices(start: int, n: int, shard: int, num_shards: int) -> list[int]:
+    """Indices in [start, start + n) that belong to ``shard`` (i % num_shards == shard)."""
+    if num_shards < 1 or not 0 <= shard < num_shards:
+        raise ValueError(f"shard={shard} must lie in [0, num_shards={num_shards})")
+    if n < 0 or start < 0:
+        raise ValueError(f"n={n} and start={start} must be >= 0")
+    first = start + (shard - start) % num_shards
+    return list(range(first, start + n, num_shards))
+
+
+def produce_sample(sampler: Any, root: Path, index: int, seed: int, max_attempts: int) -> SampleResult:
+    """Generate index ``index`` (retrying rejected attempts) and write it to ``root``.
+
+    Accepted: the sample's files, meta last, with the reasons of earlier rejected
+    attempts under ``meta['rejected_attempts']``. All attempts rejected: a rejection
+    record, so reruns skip it. Depth is converted from metres to the dataset's mm.
+    """
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    reasons: list[str] = []
+    timing: dict[str, float] = {}
+    outcome = None
+    for attempt in range(max_attempts):
+        try:
+            outcome = sampler.generate(seed, index, attempt)
+        except Exception as exc:
+            raise RuntimeError(f"sample {index} (seed={seed}, attempt={attempt}) raised "
+                               f"{type(exc).__name__}: {exc}") from exc
+        for stage, seconds in (outcome.timing or {}).items():
+            timing[stage] = timing.get(stage, 0.0) + float(seconds)
+        if outcome.accepted:
+            break
+        reasons.append(str(outcome.rejection_reason or "unspecified"))
+    accepted = bool(outcome is not None and outcome.accepted)
+    t_write = time.perf_counter()
+    if accepted:
+        meta = to_jsonable(dict(outcome.meta))
+        meta["rejected_attempts"] = reasons
+        write_sample(root, sample_stem(index), outcome.rgb, np.asarray(outcome.points).reshape(-1, 4),
+                     depth_mm=np.asarray(outcome.depth_m, dtype=np.float32) * np.float32(1000.0),
+                     mask=outcome.towel_mask, instance=outcome.instance_mask, meta=meta)
+    else:
+        write_rejection_record(root, index, seed, reasons)
+    timing["write"] = timing.get("write", 0.0) + time.perf_counter() - t_write
+    return SampleResult(index=index, accepted=accepted, attempts=len(reasons) + int(accepted),
+                        rejections=tuple(reasons), timing=timing, cpu_s=time.process_time() - cpu0,
+                        wall_s=time.perf_counter() - wall0)
+
+
+# --- worker processes -------------------------------------------------------------------
+# One sampler per worker process, built on its first task (not in a Pool initializer: a
+# failing initializer makes multiprocessing respawn workers forever instead of raising).
+_worker_sampler: Any = None
+
+
+def _close_worker_sampler() -> None:
+    global _worker_sampler
+    if _worker_sampler is not None:
+        _worker_sampler.close()
+        _worker_sampler = None
+
+
+def _worker_task(task: tuple[dict[str, Any], str, int, int, int]) -> SampleResult:
+    global _worker_sampler
+    sampler_config, root, index, seed, max_attempts = task
+    if _worker_sampler is None:
+        _worker_sampler = build_sampler(sampler_config)
+        # Runs when the pool shuts its workers down cleanly (close + join).
+        multiprocessing.util.Finalize(None, _close_worker_sampler, exitpriority=10)
+    return produce_sample(_worker_sampler, Path(root), index, seed, max_attempts)
+
+
+def build_sampler(sampler_config: dict[str, Any]) -> Any:
+    """Instantiate the sampler node (``_target_`` config) exactly as the workers do."""
+    import hydra.utils
+
+    return hydra.utils.instantiate(sampler_config)
+
+
+def _results(sampler_config: dict[str, Any], root: Path, todo: Sequence[int], seed: int, max_attempts: int,
+             workers: int) -> Iterator[SampleResult]:
+    """Yield results as samples finish: in-process for one worker, else a spawn pool."""
+    if workers <= 1:
+        sampler = build_sampler(sampler_config)
+        try:
+            for index in todo:
+                yield produce_sample(sampler, root, index, seed, max_attempts)
+        finally:
+            sampler.close()
+        return
+    tasks = [(sampler_config, str(root), index, seed, max_attempts) for index in todo]
+    # spawn: a fork would copy GL/EGL state and MuJoCo threads, which is unsafe.
+    pool = multiprocessing.get_context("spawn").Pool(processes=workers)
+    try:
+        yield from pool.imap_unordered(_worker_task, tasks, chunksize=1)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int, indices: Sequence[int],
+                     shard: int = 0, num_shards: int = 1, workers: int = 1, max_attempts: int = 5,
+                     index_every_s: float = 60.0, progress: bool = True,
+                     manifest_base: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Generate the not-yet-finished ``indices`` into ``out``; return the run summary.
+
+    ``sampler_config`` is a plain ``_target_`` dict (picklable, sent to the workers).
+    ``manifest_base`` is stored in manifest.json (config, versions); the dataset-wide
+    counts, rejection statistics and tags are added from the files on disk.
+    """
+    root = Path(out).expanduser().resolve()
+    root.mkdir(parents=True, exist_ok=True)
+    if max_attempts < 1:
+        raise ValueError(f"max_attempts={max_attempts} must be >= 1")
+    sample_config = {"seed": seed, "sampler": sampler_config}
+    check_compatible(root, sample_config)
+    base = {**(manifest_base or {}), "seed": seed, "sample_config": sample_config,
+            "config_fingerprint": config_fingerprint(sample_config)}
+
+    def owns(i: int) -> bool:
+        return i % num_shards == shard
+
+    removed = remove_stale_files(root, owns)
+    if removed:
+        log.info("removed %d partial/temporary files of interrupted samples", removed)
+    todo = [i for i in indices if not is_done(root, i)]
+    stats = RunStats(shard=shard, num_shards=num_shards, workers=workers, planned=len(indices),
+                     skipped=len(indices) - len(todo))
+    refresh_index(root, base)  # writes the manifest at once, so check_compatible guards later runs
+    bar = ProgressBar(total=len(todo), enabled=progress, description=f"simgen {shard}/{num_shards}")
+    status = "interrupted"
+    last_refresh = time.monotonic()
+    try:
+        with contextlib.closing(_results(sampler_config, root, todo, seed, max_attempts, workers)) as results:
+            for result in results:
+                stats.add(result)
+                bar.update(stats)
+                if time.monotonic() - last_refresh >= index_every_s:
+                    refresh_index(root, base)
+                    last_refresh = time.monotonic()
+        status = "complete"
+    finally:
+        bar.close()
+        summary = stats.summary(status)
+        append_shard_summary(root, summary)
+        total = refresh_index(root, base)
+        log.info("%s\n  dataset %s now holds %d samples", format_summary(summary), root, total)
+    return summary
+
+
+def run(cfg: Any) -> dict[str, Any]:
+    """Entry of ``python -m simgen``: unpack the composed config and generate."""
+    from hydra.utils import to_absolute_path
+    from omegaconf import OmegaConf
+
+    resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    sampler_config = resolved["sampler"]
+    indices = shard_indices(int(cfg.start), int(cfg.n), int(cfg.shard), int(cfg.num_shards))
+    manifest_base = {
+        "generator": "simgen",
+        "generator_version": GENERATOR_VERSION,
+        "config": resolved,
+        "texture_split": {"textures": resolved.get("textures")},
+    }
+    return generate_dataset(sampler_config, to_absolute_path(str(cfg.out)), seed=int(cfg.seed), indices=indices,
+                            shard=int(cfg.shard), num_shards=int(cfg.num_shards), workers=int(cfg.workers),
+                            max_attempts=int(cfg.max_attempts), index_every_s=float(cfg.index_every_s),
+                            progress=bool(cfg.progress), manifest_base=manifest_base)
