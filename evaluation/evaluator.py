@@ -114,7 +114,8 @@ class CornerEvaluator:
             raise ValueError(f"thresholds_px must be positive numbers, got {list(thresholds_px)}")
         self.main_threshold_px = float(main_threshold_px)
         if self.main_threshold_px not in self.thresholds_px:
-            raise ValueError(f"main_threshold_px={main_threshold_px} must be one of thresholds_px {list(thresholds_px)}")
+            raise ValueError(f"main_threshold_px={main_threshold_px} must be one of "
+                             f"thresholds_px {list(thresholds_px)}")
         if eval_size is not None and (len(eval_size) != 2 or min(eval_size) <= 0):
             raise ValueError(f"eval_size must be (width, height) or None, got {eval_size}")
         self.eval_size = tuple(int(v) for v in eval_size) if eval_size is not None else None

@@ -1,0 +1,42 @@
+"""``python -m evaluation dataset=ROOT predictions=FILE split=test out=DIR``.
+
+Thin Hydra entry point (conf/evaluate.yaml): builds the evaluator from its ``_target_``
+node and calls the library (:mod:`evaluation.report`). Prints the paper-style tables.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import hydra
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from dataset_contract.split_config import split_from_config
+from evaluation.overlays import write_gallery
+from evaluation.report import evaluate_files, format_tables, write_report
+
+
+def run(cfg: DictConfig) -> dict[str, Any]:
+    """Evaluate, write the report folder, print the tables; returns the results dict."""
+    evaluator = instantiate(cfg.evaluator)
+    split = split_from_config(OmegaConf.to_container(cfg.split, resolve=True))
+    results, samples, predictions = evaluate_files(cfg.dataset, cfg.predictions, split, evaluator)
+    runs = {cfg.run_name: results}
+    out = Path(cfg.out)
+    paths = write_report(runs, out)
+    if cfg.overlays > 0:
+        paths += write_gallery(samples, predictions, out, count=cfg.overlays)
+    print(format_tables(runs))
+    print(f"wrote {len(paths)} files to {out}")
+    return results
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+def main(cfg: DictConfig) -> None:
+    run(cfg)
+
+
+if __name__ == "__main__":
+    main()
