@@ -7,6 +7,7 @@
 defaults:
   - submitit_slurm
 
+name: simgen
 timeout_min: 240          # 12000 samples / 64 shards ~ 190 samples per task; ~1-3 s each with 4 workers
 cpus_per_task: 4          # keep workers= equal to this
 mem_gb: 8
