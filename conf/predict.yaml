@@ -1,0 +1,19 @@
+# python -m training.predict checkpoint=runs/<run>/best.pt input=FOLDER_OR_DATASET out=DIR
+# input: a canonical dataset (annotations.json; depth is read from its depth/ folders) or
+# any folder of .jpg/.png images (depth, when the model needs it, from depth/<stem>.npy
+# beside rgb/, or <stem>.npy next to the image).
+checkpoint: ???
+input: ???
+out: ???
+split: null                # for a dataset input: a conf/split name (test, novel_cloth, ...)
+device: cpu
+backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)
+onnx_path: null
+localizer: null            # null: the run's localizer; locnet | voting
+threshold: null            # null: the run's validation threshold
+overlays: true
+max_overlays: 64
+hydra:
+  run:
+    dir: ${out}/hydra
+  output_subdir: null

@@ -1,0 +1,141 @@
+"""The training data pipeline: resizing and labels, augmentation randomness, loaders, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from dataset_contract import DatasetError, approach_angle
+from training.data import EpochSampler, PaperAugmentation, TowelDataset, build_loader, sample_generator
+from training.data.transforms import angles_to_original, points_to_network, points_to_original
+
+
+def test_items_have_the_configured_size_channels_and_targets(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="all", size=(40, 64), channels="rgbd")
+    item = dataset[3]
+    assert item["image"].shape == (4, 40, 64)
+    assert item["image"].dtype == torch.float32
+    assert 0.0 <= float(item["image"].min()) and float(item["image"].max()) <= 1.0
+    assert item["targets"]["direction"].shape == (3, 40, 64)
+    assert item["targets"]["orientation_mask"].shape == (1, 40, 64)
+    assert item["original_size"] == (54, 96)
+    rgb_only = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb")
+    assert rgb_only[0]["image"].shape == (3, 32, 32)
+
+
+def test_corners_and_angles_follow_the_anisotropic_resize(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="all", size=(60, 40), channels="rgb", with_targets=False)
+    checked = 0
+    for index, sample in enumerate(dataset.samples):
+        points = vicos_tree.points[sample.key]
+        item = dataset[index]
+        sx, sy = 40 / 96, 60 / 54
+        expected_xy = (points[:, :2] + 0.5) * [sx, sy] - 0.5
+        np.testing.assert_allclose(item["corners"].numpy(), expected_xy, atol=1e-4)
+        scaled_rows = points * [sx, sy, sx, sy]
+        expected_theta = approach_angle(scaled_rows) if len(points) else np.zeros(0)
+        np.testing.assert_allclose(item["angles"].numpy(), expected_theta, atol=1e-5)
+        checked += len(points)
+    assert checked > 0
+
+
+def test_mapping_back_to_the_original_image_inverts_the_resize():
+    rng = np.random.default_rng(0)
+    points = rng.uniform(0, 1000, (20, 2))
+    theta = rng.uniform(-np.pi, np.pi, 20)
+    original, network = (1080, 1920), (768, 768)
+    np.testing.assert_allclose(points_to_original(points_to_network(points, original, network), network, original),
+                               points, atol=1e-9)
+    rows = np.hstack([np.zeros((20, 2)), -np.column_stack([np.sin(theta), np.cos(theta)])])
+    in_network = approach_angle(rows * [768 / 1920, 768 / 1080, 768 / 1920, 768 / 1080])
+    np.testing.assert_allclose(np.angle(np.exp(1j * (angles_to_original(in_network, network, original) - theta))),
+                               0.0, atol=1e-9)
+
+
+def test_split_selects_the_papers_training_images(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="train", size=32, channels="rgb")
+    assert len(dataset) == 4
+    assert all(s.tags["background"] == "white_desk" and s.tags["cloth"] == "big_towel" for s in dataset.samples)
+    with pytest.raises(DatasetError, match="selects no samples"):
+        TowelDataset(vicos_tree.root, split={"name": "none", "include": [{"cloth": ["nothing"]}]}, size=32)
+
+
+def test_augmentation_differs_across_samples_and_epochs_and_is_reproducible():
+    augmentation = PaperAugmentation()
+    draws = [augmentation.draw(sample_generator(7, 0, i)) for i in range(200)]
+    blurred = [d["blur_sigma"] for d in draws if d["blur_sigma"] is not None]
+    jittered = [d for d in draws if d["jitter_order"] is not None]
+    assert 60 < len(blurred) < 140 and 60 < len(jittered) < 140  # p = 0.5 each
+    assert all(0.5 <= s <= 2.0 for s in blurred) and len(set(blurred)) == len(blurred)
+    assert all(0.7 <= d["brightness"] <= 1.3 and -0.3 <= d["hue"] <= 0.3 for d in jittered)
+    assert len({d["brightness"] for d in jittered}) == len(jittered)
+    assert augmentation.draw(sample_generator(7, 0, 5)) == draws[5]
+    assert augmentation.draw(sample_generator(7, 1, 5)) != draws[5]
+    assert augmentation.draw(sample_generator(8, 0, 5)) != draws[5]
+
+
+def test_augmented_items_are_reproducible_and_differ_per_sample(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb", augmentation=PaperAugmentation(),
+                           seed=3)
+    plain = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb")
+    changed = [not torch.equal(dataset[(0, i)]["image"], plain[i]["image"]) for i in range(len(dataset))]
+    assert sum(changed) >= 4
+    assert torch.equal(dataset[(2, 5)]["image"], dataset[(2, 5)]["image"])
+    again = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb", augmentation=PaperAugmentation(),
+                         seed=3)
+    assert torch.equal(dataset[(1, 4)]["image"], again[(1, 4)]["image"])
+
+
+def test_loader_batches_do_not_depend_on_workers_or_the_cache(vicos_tree, tmp_path):
+    def batches(num_workers: int, cache: bool) -> list[torch.Tensor]:
+        dataset = TowelDataset(vicos_tree.root, split="all", size=(24, 40), channels="rgbd",
+                               augmentation=PaperAugmentation(), seed=1,
+                               cache_dir=tmp_path / "cache" if cache else None)
+        loader, sampler = build_loader(dataset, batch_size=4, shuffle=True, seed=5, num_workers=num_workers)
+        out = []
+        for epoch in range(2):
+            sampler.set_epoch(epoch)
+            out += [b["image"] for b in loader]
+        return out
+
+    reference = batches(0, cache=False)
+    for other in (batches(2, cache=False), batches(0, cache=True)):
+        assert len(other) == len(reference)
+        for a, b in zip(reference, other):
+            torch.testing.assert_close(a, b, atol=2e-3, rtol=0)  # the cache stores depth as float16
+    assert not torch.equal(reference[0], reference[len(reference) // 2])  # epochs shuffle differently
+
+
+def test_sampler_shards_and_skips():
+    ranks = [EpochSampler(10, shuffle=True, seed=1, rank=r, world_size=3) for r in range(3)]
+    for s in ranks:
+        s.set_epoch(4)
+    shards = [[i for _, i in s] for s in ranks]
+    assert all(len(x) == 4 for x in shards)
+    assert set(sum(shards, [])) == set(range(10))
+    ranks[0].set_epoch(4, skip=2)
+    assert [i for _, i in ranks[0]] == shards[0][2:]
+    assert len(ranks[0]) == 2
+
+
+def test_corrupt_image_names_the_file(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb")
+    dataset.samples[2].rgb_path.write_bytes(b"not a jpeg at all")
+    with pytest.raises(DatasetError, match=dataset.samples[2].rgb_path.name):
+        dataset[2]
+
+
+def test_missing_depth_names_the_file_at_construction(vicos_tree):
+    victim = sorted(vicos_tree.root.glob("bg=*/cloth=*/depth/*.npy"))[1]
+    victim.unlink()
+    with pytest.raises(DatasetError, match=victim.name):
+        TowelDataset(vicos_tree.root, split="all", size=32, channels="rgbd")
+    assert len(TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb")) == 16
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="channels"):
+        TowelDataset("/nonexistent", channels="rgbdx")
+    with pytest.raises(DatasetError, match="nonexistent"):
+        TowelDataset("/nonexistent")

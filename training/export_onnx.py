@@ -1,0 +1,71 @@
+"""Export DenseRegNet + localizer heatmap to ONNX, for onnxruntime deployment.
+
+``python -m training.export_onnx checkpoint=runs/x/best.pt`` writes ``runs/x/best.onnx``
+(see conf/export_onnx.yaml). The graph takes ``image`` (B, C, H, W) float32 at the
+training size (RGB in [0, 1], depth in [0, 1]) and returns ``direction`` (B, 3, H, W),
+``orientation`` (B, 2, H, W) when the model predicts angles, and ``heatmap``
+(B, 1, H, W). Peak picking and the angle read-out stay in Python (they are cheap and
+data-dependent). ``GraspPointDetector.from_checkpoint(..., backend="onnx")`` runs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+import torch
+from omegaconf import DictConfig
+from torch import nn
+
+
+class ExportGraph(nn.Module):
+    """DenseRegNet followed by the localizer, with flat tensor outputs for ONNX."""
+
+    def __init__(self, model: nn.Module, localizer: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+        self.localizer = localizer
+
+    def forward(self, image: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        outputs = self.model(image)
+        heatmap = self.localizer(outputs["direction"][:, :2])
+        if "orientation" in outputs:
+            return outputs["direction"], outputs["orientation"], heatmap
+        return outputs["direction"], heatmap
+
+
+def export_onnx(checkpoint: str | Path, out: str | Path | None = None, localizer: str | None = None,
+                localizer_checkpoint: str | None = None, opset: int = 17) -> Path:
+    """Write the ONNX graph of a checkpoint; returns its path (default: checkpoint.onnx)."""
+    from training.inference import GraspPointDetector
+
+    detector = GraspPointDetector.from_checkpoint(checkpoint, device="cpu", localizer=localizer,
+                                                  localizer_checkpoint=localizer_checkpoint)
+    graph = ExportGraph(detector.model, detector.localizer).eval()
+    channels = 4 if detector.channels == "rgbd" else 3
+    height, width = detector.size
+    example = torch.zeros(1, channels, height, width)
+    with torch.no_grad():
+        names = ["direction", "orientation", "heatmap"] if len(graph(example)) == 3 else ["direction", "heatmap"]
+    out = Path(out) if out else Path(checkpoint).with_suffix(".onnx")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names, opset_version=opset,
+                      dynamic_axes={"image": {0: "batch"}, **{n: {0: "batch"} for n in names}}, dynamo=False)
+    tmp.replace(out)
+    return out
+
+
+def run(cfg: DictConfig) -> Path:
+    path = export_onnx(cfg.checkpoint, cfg.out, cfg.localizer, cfg.localizer_checkpoint, int(cfg.opset))
+    print(f"[export_onnx] wrote {path}")
+    return path
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="export_onnx")
+def main(cfg: DictConfig) -> None:
+    run(cfg)
+
+
+if __name__ == "__main__":
+    main()
