@@ -1,0 +1,81 @@
+"""The command lines: config typos name the key; the entry points run end to end; the
+submitit local launcher runs a sharded multirun into one folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException
+
+from dataset_contract.reader import open_dataset
+from dataset_contract.validation import errors, validate_dataset
+from simgen.runner import run
+
+REPO = Path(__file__).resolve().parents[2]
+CONF_DIR = REPO / "conf"
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "HF_HUB_OFFLINE": "1"}
+
+
+@pytest.mark.parametrize("override", ["nn=3", "towel.sizee=3", "camera.widht=96"])
+def test_typo_in_an_override_names_the_key(override):
+    key = override.split("=")[0]
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"), \
+            pytest.raises(ConfigCompositionException) as info:
+        compose("generate", overrides=[override])
+    assert key in str(info.value) + str(info.value.__cause__)
+
+
+def test_typo_at_the_command_line_is_a_clear_error(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "simgen", "towel.sizee=3", f"out={tmp_path / 'ds'}",
+                             f"hydra.run.dir={tmp_path / 'h'}"], cwd=REPO, env=_env(), capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode != 0
+    assert "towel.sizee" in result.stderr
+    assert not (tmp_path / "ds").exists()  # nothing written
+
+
+@pytest.mark.gl
+def test_typo_added_to_a_group_is_named_when_the_sampler_is_built(tmp_path):
+    # '+' gets past Hydra's struct check, as a typo inside a group's YAML file would.
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("generate", overrides=["preset=test", "progress=false", "n=1", f"out={tmp_path / 'ds'}",
+                                             "+towel.sizee=3"])
+    with pytest.raises(Exception, match=r"towel\.sizee"):
+        run(cfg)
+
+
+@pytest.mark.slow
+@pytest.mark.gl
+def test_submitit_local_multirun_then_finalize_and_card(tmp_path):
+    out = tmp_path / "ds"
+    sweep = subprocess.run(
+        [sys.executable, "-m", "simgen", "-m", "hydra/launcher=submitit_local", "shard=range(0,2)", "num_shards=2",
+         "n=2", "preset=test", "progress=false", f"out={out}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+         "hydra.launcher.timeout_min=5"],
+        cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
+    assert sweep.returncode == 0, sweep.stdout[-2000:] + sweep.stderr[-3000:]
+    summaries = sorted((out / "summaries").glob("shard-*-of-00002.json"))
+    assert len(summaries) == 2
+    runs = [json.loads(p.read_text())["runs"][-1] for p in summaries]
+    assert all(r["status"] == "complete" and r["planned"] == 1 for r in runs)
+
+    final = subprocess.run([sys.executable, "-m", "simgen.finalize", str(out)], cwd=REPO, env=_env(),
+                           capture_output=True, text=True, timeout=60)
+    assert final.returncode == 0, final.stderr[-2000:]
+    accepted = sum(r["accepted"] for r in runs)
+    assert len(open_dataset(out)) == accepted
+    assert errors(validate_dataset(out)) == []
+    card = subprocess.run([sys.executable, "-m", "simgen.card", str(out), f"out={tmp_path / 'card'}",
+                           "contact_sheet.tile=96"], cwd=REPO, env=_env(), capture_output=True, text=True,
+                          timeout=120)
+    assert card.returncode == 0, card.stderr[-2000:]
+    assert f"| images | {accepted} |" in (tmp_path / "card" / "card.md").read_text()
