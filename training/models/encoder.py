@@ -48,7 +48,8 @@ def create_encoder(name: str, in_channels: int, pretrained: bool | str) -> tuple
     import timm  # deferred: importing timm costs ~1 s and is not needed for LocNet-only users
 
     if not isinstance(in_channels, int) or in_channels < 1:
-        raise ModelConfigError(f"model.in_channels must be a positive integer (3 = RGB, 4 = RGB-D), got {in_channels!r}")
+        raise ModelConfigError(f"model.in_channels must be a positive integer (3 = RGB, 4 = RGB-D), "
+                               f"got {in_channels!r}")
     if not timm.is_model(name):
         from training.models.dense_regnet import ENCODER_VARIANTS
 

@@ -1,0 +1,79 @@
+"""Localizers (direction field -> heatmap), peak detection and angle read-out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from training.localization.locnet import LOCNET_STRIDE, LocNet
+from training.localization.peaks import blur, detect_peaks, peak_map, read_angles
+from training.localization.voting import VotingLocalizer
+
+#: The LocNet checkpoint shipped with the repository.
+DEFAULT_LOCNET_CHECKPOINT = Path(__file__).resolve().parents[2] / "assets" / "locnet_v1.pt"
+LOCNET_CHECKPOINT_FORMAT = "towelgrasp.locnet/1"
+LOCALIZER_KINDS = ("locnet", "voting")
+
+
+def load_locnet(checkpoint: str | Path) -> LocNet:
+    """LocNet from a checkpoint written by training.locnet_train (loads with weights_only=True)."""
+    path = Path(checkpoint)
+    if not path.is_file():
+        raise FileNotFoundError(f"LocNet checkpoint {path} does not exist; train one with `make train-locnet` "
+                                "or use localizer kind 'voting'")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # corrupt file, or pickled objects other than tensors/containers
+        raise ValueError(f"cannot read LocNet checkpoint {path}: {error}") from error
+    if not isinstance(payload, dict) or payload.get("format") != LOCNET_CHECKPOINT_FORMAT:
+        raise ValueError(f"{path} is not a LocNet checkpoint (expected format {LOCNET_CHECKPOINT_FORMAT!r})")
+    model = LocNet(**payload["config"])
+    try:
+        model.load_state_dict(payload["state_dict"])
+    except RuntimeError as error:
+        raise ValueError(f"LocNet checkpoint {path} does not match its stored config: {error}") from error
+    return model
+
+
+def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_radius: int = 12) -> nn.Module:
+    """A frozen localizer mapping a direction field (B, 2 or 3, H, W) to a heatmap (B, 1, H, W).
+
+    Args:
+        kind: "locnet" (learned; loads ``checkpoint`` or the shipped assets/locnet_v1.pt)
+            or "voting" (training-free, see training.localization.voting).
+        checkpoint: LocNet checkpoint path; None means the shipped one.
+        voting_radius: vote radius in pixels for kind "voting".
+
+    Returns:
+        A module in eval mode with requires_grad False (LocNet stays frozen while
+        DenseRegNet trains, as in the paper). Heatmap scales differ: LocNet's peaks are
+        about 1, voting's at most 1; pick the peak threshold per kind.
+    """
+    if kind == "locnet":
+        model: nn.Module = load_locnet(checkpoint if checkpoint is not None else DEFAULT_LOCNET_CHECKPOINT)
+    elif kind == "voting":
+        if checkpoint is not None:
+            raise ValueError("localizer kind 'voting' takes no checkpoint")
+        model = VotingLocalizer(radius=voting_radius)
+    else:
+        raise ValueError(f"localizer.kind={kind!r} is unknown; choose one of {list(LOCALIZER_KINDS)}")
+    model.eval()
+    model.requires_grad_(False)
+    return model
+
+
+__all__ = [
+    "DEFAULT_LOCNET_CHECKPOINT",
+    "LOCALIZER_KINDS",
+    "LOCNET_STRIDE",
+    "LocNet",
+    "VotingLocalizer",
+    "blur",
+    "build_localizer",
+    "detect_peaks",
+    "load_locnet",
+    "peak_map",
+    "read_angles",
+]

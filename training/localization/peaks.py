@@ -1,0 +1,126 @@
+"""Heatmap -> points (and angles at those points), as in CeDiRNet-3DoF.
+
+``peak_map`` is the dense, torch-traceable part (ReLU, Gaussian blur, local-maximum test
+with max_pool2d, border exclusion) and can be exported to ONNX together with LocNet;
+``detect_peaks`` adds the per-image selection (threshold, sort), which is post-processing.
+Points are (x, y) in pixels of the heatmap, x = column, y = row.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+
+
+def gaussian_kernel1d(sigma: float, dtype: torch.dtype = torch.float32,
+                      device: torch.device | None = None) -> torch.Tensor:
+    """Normalised 1-D Gaussian of radius ceil(3 sigma), shape (2 r + 1,)."""
+    radius = max(int(math.ceil(3.0 * sigma)), 1)
+    offsets = torch.arange(-radius, radius + 1, dtype=dtype, device=device)
+    kernel = torch.exp(-0.5 * (offsets / sigma) ** 2)
+    return kernel / kernel.sum()
+
+
+def blur(heatmap: torch.Tensor, sigma: float) -> torch.Tensor:
+    """Separable Gaussian blur of (B, 1, H, W) with zero padding; sigma <= 0 returns the input."""
+    if sigma <= 0:
+        return heatmap
+    kernel = gaussian_kernel1d(sigma, heatmap.dtype, heatmap.device)
+    radius = kernel.numel() // 2
+    heatmap = F.conv2d(heatmap, kernel.view(1, 1, 1, -1), padding=(0, radius))
+    return F.conv2d(heatmap, kernel.view(1, 1, -1, 1), padding=(radius, 0))
+
+
+def peak_map(heatmap: torch.Tensor, window: int = 11, border: int = 5,
+             blur_sigma: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, 1, H, W) -> (smoothed heatmap, 0/1 local-maximum mask), both (B, 1, H, W).
+
+    A pixel is a peak when it equals the maximum of its ``window`` x ``window``
+    neighbourhood, is positive, and lies at least ``border`` pixels inside the image.
+    """
+    if heatmap.dim() != 4 or heatmap.shape[1] != 1:
+        raise ValueError(f"peak detection expects a heatmap (B, 1, H, W), got {tuple(heatmap.shape)}")
+    if window < 1 or window % 2 == 0:
+        raise ValueError(f"peak window must be a positive odd number of pixels, got {window}")
+    smooth = blur(F.relu(heatmap), blur_sigma)
+    local_max = F.max_pool2d(smooth, window, stride=1, padding=window // 2)
+    is_peak = (smooth >= local_max) & (smooth > 0)
+    if border > 0:
+        height, width = smooth.shape[-2:]
+        rows = torch.arange(height, device=smooth.device)
+        cols = torch.arange(width, device=smooth.device)
+        inside = ((rows >= border) & (rows < height - border))[:, None] & ((cols >= border) & (cols < width - border))
+        is_peak = is_peak & inside
+    return smooth, is_peak.to(smooth.dtype)
+
+
+def detect_peaks(heatmap: torch.Tensor, threshold: float, window: int = 11, border: int = 5,
+                 blur_sigma: float = 1.0) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """Local maxima of a heatmap above ``threshold``.
+
+    Args:
+        heatmap: (B, 1, H, W) localizer output.
+        threshold: minimum smoothed score of a peak.
+        window: side of the non-maximum-suppression window in pixels (paper: 11).
+        border: peaks closer than this to the image edge are dropped (paper: 5).
+        blur_sigma: Gaussian blur before the maximum test (paper: 1).
+
+    Returns:
+        Per image: (points (K, 2) float x, y in pixels, scores (K,)), sorted by score,
+        highest first. Of a plateau of equal maxima only the first pixel in row-major
+        order is kept.
+    """
+    smooth, is_peak = peak_map(heatmap, window, border, blur_sigma)
+    results = []
+    for image_smooth, image_peak in zip(smooth[:, 0], is_peak[:, 0]):
+        rows, cols = torch.nonzero((image_peak > 0) & (image_smooth >= threshold), as_tuple=True)
+        scores = image_smooth[rows, cols]
+        order = torch.argsort(scores, descending=True, stable=True)
+        points = torch.stack([cols[order], rows[order]], dim=1).to(heatmap.dtype)
+        scores = scores[order]
+        points, scores = _drop_plateau_duplicates(points, scores, window)
+        results.append((points, scores))
+    return results
+
+
+def _drop_plateau_duplicates(points: torch.Tensor, scores: torch.Tensor,
+                             window: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Keep one pixel of each flat maximum: equal scores within the NMS window are one peak."""
+    if points.shape[0] < 2:
+        return points, scores
+    half = window // 2
+    close = (points[:, None, :] - points[None, :, :]).abs().amax(dim=-1) <= half
+    same = scores[:, None] == scores[None, :]
+    earlier = torch.ones_like(close).tril(diagonal=-1)
+    duplicate = (close & same & earlier).any(dim=1)
+    return points[~duplicate], scores[~duplicate]
+
+
+def read_angles(orientation: torch.Tensor, points_per_image: list[torch.Tensor]) -> list[torch.Tensor]:
+    """Approach angles (radians, ViCoS convention) read from the orientation field.
+
+    Args:
+        orientation: (B, 2, H, W) with channels (sin theta, cos theta).
+        points_per_image: B tensors (K_i, 2) of (x, y) pixels; rounded to the nearest pixel
+            and clamped into the image.
+
+    Returns:
+        B tensors (K_i,) of theta = atan2(sin, cos) in (-pi, pi].
+    """
+    if orientation.dim() != 4 or orientation.shape[1] != 2:
+        raise ValueError(f"read_angles expects orientation (B, 2, H, W), got {tuple(orientation.shape)}")
+    if len(points_per_image) != orientation.shape[0]:
+        raise ValueError(f"read_angles got {len(points_per_image)} point sets for a batch of {orientation.shape[0]}")
+    height, width = orientation.shape[-2:]
+    angles = []
+    for field, points in zip(orientation, points_per_image):
+        points = torch.as_tensor(points, device=orientation.device)
+        if points.numel() == 0:
+            angles.append(orientation.new_zeros((0,)))
+            continue
+        cols = torch.round(points[:, 0]).long().clamp(0, width - 1)
+        rows = torch.round(points[:, 1]).long().clamp(0, height - 1)
+        angles.append(torch.atan2(field[0, rows, cols], field[1, rows, cols]))
+    return angles

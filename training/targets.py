@@ -1,0 +1,182 @@
+"""Ground-truth fields and loss weights for CeDiRNet-3DoF (see docs/model.md).
+
+Conventions (kept here, used by losses, localizers and the data pipeline):
+
+* Pixel (row r, column c) has its centre at image coordinates (x = c, y = r), pixels.
+* Every pixel p is assigned its nearest corner c (Euclidean, over the whole image).
+  ``direction`` = ((c_x - p_x) / R, (c_y - p_y) / R, log10(R + 1)) with R = |c - p| in
+  pixels; at R = 0 the unit vector is (0, 0).
+* ``orientation`` = (sin theta_c, cos theta_c), theta in the ViCoS convention
+  (dataset_contract.angles), of that nearest corner.
+* Boxes: corner c with integer centre (i_x, i_y) = (round(c_x), round(c_y)) owns the
+  ``box_size`` x ``box_size`` pixels with columns i_x - box_size//2 ... i_x - box_size//2 +
+  box_size - 1 (same for rows), clipped to the image; its "hole" is the ``hole_size`` x
+  ``hole_size`` block centred on (i_x, i_y), clipped likewise. Clipping is explicit, so a
+  corner at the border never wraps around to the far side (the reference's defect).
+* ``direction_weight`` sums to exactly 1 per image: background pixels (in no box) share
+  0.5 equally; each box that keeps at least one pixel outside every hole gets an equal
+  part of the other 0.5, spread evenly over its pixels that are in no hole. A pixel in
+  several boxes receives the sum of those boxes' per-pixel weights (overlaps are neither
+  double-booked nor lost: each box still contributes exactly its share). Pixels in any
+  hole weigh 0. If there is no background (boxes cover the image) the boxes share 1; if
+  there are no boxes the background shares 1.
+* No corners (N = 0): direction (0, 0, log10(D + 1)) with D the image diagonal ("farther
+  than anything in the image"), orientation 0, orientation_mask 0, and a uniform
+  direction_weight 1 / (H W) so that corner-free images still teach "no corner here".
+* ``orientation_mask`` is 1 inside the union of the clipped boxes (holes included: the
+  angle is well defined at the corner itself).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import torch
+
+#: Target dict keys, with their channel counts.
+TARGET_CHANNELS: dict[str, int] = {"direction": 3, "orientation": 2, "direction_weight": 1, "orientation_mask": 1}
+
+
+@functools.lru_cache(maxsize=8)
+def _pixel_grid(height: int, width: int, device: torch.device) -> torch.Tensor:
+    """(3, H*W) rows x, y, 1 of every pixel centre, row-major; cached per size (read-only)."""
+    ys, xs = torch.meshgrid(torch.arange(height, dtype=torch.float32, device=device),
+                            torch.arange(width, dtype=torch.float32, device=device), indexing="ij")
+    return torch.stack([xs.reshape(-1), ys.reshape(-1), torch.ones(height * width, device=device)])
+
+
+def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, width: int,
+                 box_size: int = 30, hole_size: int = 5) -> dict[str, torch.Tensor]:
+    """Dense training targets for one image.
+
+    Args:
+        corners_xy: (N, 2) corner positions (x, y) in pixels of this image; N may be 0.
+        angles: (N,) approach angles theta in radians (ViCoS convention).
+        height, width: image size in pixels.
+        box_size: side of the square around each corner that carries the corner weight and
+            the orientation supervision (paper: 30).
+        hole_size: side of the ignored square at each corner (paper: 5).
+
+    Returns:
+        {"direction": (3, H, W), "orientation": (2, H, W), "direction_weight": (1, H, W),
+        "orientation_mask": (1, H, W)}, float32 on the device of ``corners_xy``.
+    """
+    corners_xy = torch.as_tensor(corners_xy, dtype=torch.float32)
+    angles = torch.as_tensor(angles, dtype=torch.float32, device=corners_xy.device)
+    if corners_xy.dim() != 2 or corners_xy.shape[-1] != 2 or angles.shape != corners_xy.shape[:1]:
+        raise ValueError(f"make_targets needs corners_xy (N, 2) and angles (N,), got {tuple(corners_xy.shape)} "
+                         f"and {tuple(angles.shape)}")
+    if height < 1 or width < 1:
+        raise ValueError(f"make_targets needs a positive image size, got {height}x{width}")
+    device = corners_xy.device
+    count = corners_xy.shape[0]
+    if count == 0:
+        return _targets_without_corners(height, width, device)
+
+    # Nearest corner. |c - p|^2 = |p|^2 + (|c|^2 - 2 c.p) and |p|^2 is the same for every
+    # corner, so the nearest corner minimises score_k(p) = |c_k|^2 - 2 c_k.p, which is
+    # separable: (N, H, 1) + (N, 1, W). Coordinates are centred on the image to keep the
+    # float32 scores small. Corner k gets a tie-break offset k * 0.5 / N px^2, so exact ties
+    # (frequent with integer corners) go to the lower index and pixels whose squared distances
+    # differ by less than 0.5 px^2 may go either way. The winner's (x, y, sin, cos) are
+    # gathered with a one-hot matmul: torch's argmin over a short leading axis and fancy
+    # indexing are each >10x slower than this on CPU.
+    grid = _pixel_grid(height, width, device)  # (3, HW): x, y, 1
+    pixels = height * width
+    table = torch.stack([corners_xy[:, 0], corners_xy[:, 1], torch.sin(angles), torch.cos(angles)])  # (4, N)
+    if count == 1:
+        gathered = table.expand(4, pixels)
+    else:
+        centre = torch.tensor([(width - 1) / 2.0, (height - 1) / 2.0], device=device)
+        centred = corners_xy - centre
+        tie_break = torch.arange(count, device=device, dtype=torch.float32) * (0.5 / count)
+        row_term = ((centred**2).sum(dim=1) + tie_break)[:, None] - 2.0 * centred[:, 1:2] * (
+            grid[1, ::width] - centre[1])[None]
+        col_term = -2.0 * centred[:, 0:1] * (grid[0, :width] - centre[0])[None]
+        score = (row_term[:, :, None] + col_term[:, None, :]).view(count, pixels)  # (N, HW)
+        one_hot = (score <= score.amin(dim=0)).to(torch.float32)
+        gathered = table @ one_hot  # (4, HW): x, y, sin, cos of the nearest corner
+    delta = gathered[:2] - grid[:2]  # (2, HW) pixels
+    squared = delta[0] * delta[0]
+    squared.addcmul_(delta[1], delta[1])
+    inverse = squared.clamp_min_(1e-12).rsqrt()  # 1 / R; at R = 0 the delta is 0, so the vector is (0, 0)
+    direction = torch.empty((3, pixels), device=device)
+    torch.mul(delta, inverse, out=direction[:2])
+    distance = squared.mul_(inverse)
+    torch.log10(distance.add_(1.0), out=direction[2])
+    direction = direction.view(3, height, width)
+    orientation = gathered[2:4].reshape(2, height, width)
+
+    weight, box_union = _direction_weight(corners_xy, height, width, box_size, hole_size)
+    return {
+        "direction": direction,
+        "orientation": orientation,
+        "direction_weight": weight[None],
+        "orientation_mask": box_union[None],
+    }
+
+
+def _direction_weight(corners_xy: torch.Tensor, height: int, width: int, box_size: int,
+                      hole_size: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """(H, W) direction weight and (H, W) 0/1 box union.
+
+    Boxes and holes are clipped rectangles, so everything is written through slices of
+    at most box_size^2 pixels per corner (a loop over corners, never over pixels).
+    """
+    device = corners_xy.device
+    centres = torch.floor(corners_xy + 0.5).long().tolist()
+    boxes = [_clipped_window(cx, cy, box_size, height, width) for cx, cy in centres]
+    holes = [_clipped_window(cx, cy, hole_size, height, width) for cx, cy in centres]
+    box_union = torch.zeros((height, width), device=device)
+    in_hole = torch.zeros((height, width), dtype=torch.bool, device=device)
+    for rows, cols in boxes:
+        box_union[rows, cols] = 1.0
+    for rows, cols in holes:
+        in_hole[rows, cols] = True
+    box_pixels = [int((~in_hole[rows, cols]).sum()) for rows, cols in boxes]  # outside every hole
+    background_pixels = height * width - int(box_union.sum())
+    box_count = sum(1 for n in box_pixels if n > 0)
+    box_share = 0.5 if background_pixels > 0 else 1.0
+    background_share = 1.0 - box_share if box_count > 0 else 1.0
+    weight = torch.full((height, width), background_share / max(background_pixels, 1), device=device)
+    for rows, cols in boxes:
+        weight[rows, cols] = 0.0
+    for (rows, cols), pixels in zip(boxes, box_pixels):
+        if pixels > 0:
+            weight[rows, cols] += box_share / box_count / pixels
+    for rows, cols in holes:
+        weight[rows, cols] = 0.0
+    return weight, box_union
+
+
+def _clipped_window(centre_x: int, centre_y: int, size: int, height: int, width: int) -> tuple[slice, slice]:
+    """Row and column slices of the size x size window starting at centre - size // 2, clipped.
+
+    Clipping by hand (never negative starts) is what keeps border boxes from wrapping around.
+    """
+    x0, y0 = centre_x - size // 2, centre_y - size // 2
+    rows = slice(min(max(y0, 0), height), min(max(y0 + size, 0), height))
+    cols = slice(min(max(x0, 0), width), min(max(x0 + size, 0), width))
+    return rows, cols
+
+
+def _targets_without_corners(height: int, width: int, device: torch.device) -> dict[str, torch.Tensor]:
+    far = math.log10(math.hypot(height, width) + 1.0)
+    direction = torch.zeros((3, height, width), device=device)
+    direction[2] = far
+    return {
+        "direction": direction,
+        "orientation": torch.zeros((2, height, width), device=device),
+        "direction_weight": torch.full((1, height, width), 1.0 / (height * width), device=device),
+        "orientation_mask": torch.zeros((1, height, width), device=device),
+    }
+
+
+def make_batch_targets(corners_xy: list[torch.Tensor], angles: list[torch.Tensor], height: int, width: int,
+                       box_size: int = 30, hole_size: int = 5) -> dict[str, torch.Tensor]:
+    """:func:`make_targets` for a batch: lists of (N_i, 2) and (N_i,) -> dict of (B, C, H, W)."""
+    if len(corners_xy) != len(angles):
+        raise ValueError(f"make_batch_targets got {len(corners_xy)} corner sets but {len(angles)} angle sets")
+    per_image = [make_targets(c, a, height, width, box_size, hole_size) for c, a in zip(corners_xy, angles)]
+    return {key: torch.stack([t[key] for t in per_image]) for key in TARGET_CHANNELS}
