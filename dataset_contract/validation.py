@@ -20,7 +20,8 @@ Checks (severity ``error`` unless noted):
   readings (0, inf, NaN, negative, > 1e4 mm) are normal sensor output, not problems;
 * a mask, when present, must be readable and of the image's size;
 * every image under an ``rgb/`` folder has an annotation entry (an image without one
-  is usually the remainder of an interrupted job).
+  is usually the remainder of an interrupted job). Images covered by an annotation file
+  that cannot be read are not listed again: that file is the one problem.
 """
 
 from __future__ import annotations
@@ -91,8 +92,14 @@ def _depth_shape(path: Path) -> tuple[tuple[int, ...] | None, str | None]:
     return tuple(shape), None
 
 
-def _entries(root: Path, problems: list[Problem]) -> dict[str, tuple[Path, np.ndarray]]:
-    """key -> (annotation file, (N, 4) points) of every well-formed entry; problems appended."""
+def _entries(root: Path, problems: list[Problem], mentioned: set[str],
+             broken: list[str]) -> dict[str, tuple[Path, np.ndarray]]:
+    """key -> (annotation file, (N, 4) points) of every well-formed entry; problems appended.
+
+    ``mentioned`` collects every key with an entry (well formed or not) and ``broken``
+    the folders (relative, "." for the root) whose annotations.json cannot be read, so
+    their images are not also reported as unannotated: one cause, one problem.
+    """
     files = annotation_files(root)
     if not files:
         problems.append(Problem(str(root / ANNOTATIONS_FILE), "no annotations.json at the root or one level down"))
@@ -102,13 +109,16 @@ def _entries(root: Path, problems: list[Problem]) -> dict[str, tuple[Path, np.nd
             data = read_json(json_path)
         except DatasetError as exc:
             problems.append(Problem(exc.path, exc.problem))
-            continue
-        if not isinstance(data, dict):
-            problems.append(Problem(str(json_path), "top level must be an object keyed by image path"))
+            broken.append(json_path.parent.relative_to(root).as_posix())
             continue
         prefix = json_path.parent.relative_to(root).as_posix()
+        if not isinstance(data, dict):
+            problems.append(Problem(str(json_path), "top level must be an object keyed by image path"))
+            broken.append(prefix)
+            continue
         for raw_key, value in data.items():
             key = raw_key if prefix == "." else f"{prefix}/{raw_key}"
+            mentioned.add(key)
             try:
                 points, _ = parse_points(value, json_path, raw_key)
             except DatasetError as exc:
@@ -138,7 +148,9 @@ def validate_dataset(root: str | Path, decode_images: bool = False) -> list[Prob
     if not root.is_dir():
         return [Problem(str(root), "dataset folder not found")]
     problems: list[Problem] = []
-    entries = _entries(root, problems)
+    mentioned: set[str] = set()
+    broken: list[str] = []
+    entries = _entries(root, problems, mentioned, broken)
     has_depth = any(root.rglob("depth/*.npy"))
     for key, (json_path, points) in sorted(entries.items()):
         rgb = root / key
@@ -172,7 +184,8 @@ def validate_dataset(root: str | Path, decode_images: bool = False) -> list[Prob
                                                             "corner, so its angle is undefined", "warning"))
     for image in sorted(_images_on_disk(root)):
         key = image.relative_to(root).as_posix()
-        if key not in entries:
+        under_broken = any(b == "." or key.startswith(b + "/") for b in broken)
+        if key not in mentioned and not under_broken:
             problems.append(Problem(str(image), "image has no annotation entry"))
     return sorted(problems, key=lambda p: (p.path, p.message))
 
