@@ -50,7 +50,8 @@ def test_tag_and_methods_tables(runs):
     assert ["cloth", "big_towel", "3", "100.0", "100.0", "100.0"] in single.rows
     multi = tag_table(runs, tags=["cloth"])
     assert multi.header == ["Tag", "Value", "Images", "F1 [%] full model", "F1 [%] w/o angle_reg"]
-    assert multi.rows == [["cloth", "big_towel", "3", "100.0", "0.0"], ["cloth", "cotton_napkin", "3", "100.0", "100.0"]]
+    assert multi.rows == [["cloth", "big_towel", "3", "100.0", "0.0"],
+                          ["cloth", "cotton_napkin", "3", "100.0", "100.0"]]
     methods = methods_table(runs, taus=(20, 10, 5, 2))
     assert methods.header == ["Method", "F1@20px", "F1@10px", "F1@5px", "F1@2px"]
     assert methods.rows[0] == ["full model", "100.0", "100.0", "100.0", "-"]
