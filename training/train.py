@@ -346,8 +346,10 @@ class Trainer:
             if math.isfinite(score) and score > self.best_metric:
                 self.best_metric = score
                 save_checkpoint(self.run_dir / BEST, self.state_dict())
+            shown = ("precision@20px", "recall@20px", "f1@20px", "f1@10px", "f1@5px", "best_f1@20px",
+                     "loc_error_px@20px", "orient_error_deg@20px")
             tqdm.write(f"[validation] epoch {self.epoch} step {self.step}: "
-                       + ", ".join(f"{k}={v:.4f}" for k, v in metrics.items() if isinstance(v, float)))
+                       + ", ".join(f"{k}={metrics[f'val/{k}']:.4f}" for k in shown if f"val/{k}" in metrics))
         barrier(self.context)
         self.module.train()
         return self.metrics

@@ -1,0 +1,19 @@
+# python -m training.reproduce table=table2|table3|table4 dataset_root=/path/to/vicos_towels
+# (make reproduce-table2 VICOS_ROOT=...). Trains the missing runs of the table's rows
+# (synthetic pretraining needs synthetic_root, a simgen dataset), then evaluates.
+table: table2
+dataset_root: data/vicos_towels
+runs_root: runs
+out: runs/reproduce/${table}
+dry_run: false             # only print the plan; tables from the runs that exist
+checkpoints: {}            # {"<row name>": path}: use this checkpoint for a row instead of training
+train_overrides: []        # added to every training run (e.g. [synthetic_root=/data/synth12k])
+splits: [test, novel_cloth, novel_background, novel_both]
+eval_size: [768, 768]      # the paper's evaluation resolution (width, height)
+threshold: null            # null: each run's validation threshold
+device: cpu
+batch_size: 4
+hydra:
+  run:
+    dir: ${out}/hydra
+  output_subdir: null

@@ -1,0 +1,199 @@
+"""``make reproduce-table2|3|4 VICOS_ROOT=...``: the paper's tables on the real dataset.
+
+For each row of the requested table this trains what is missing (synthetic pretraining,
+then ViCoS fine-tuning; finished runs in ``runs_root`` are reused, interrupted ones
+resume), predicts on the test split and its novel-object subsets at the training
+resolution, evaluates with the evaluation package (768x768, tau 20/10/5 px) and writes
+the tables as Markdown, CSV and LaTeX. ``dry_run=true`` only prints the plan and builds
+the tables from the runs that already exist; ``checkpoints`` maps a row to an existing
+checkpoint to use instead of training it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from dataset_contract import DatasetError
+from dataset_contract.io import atomic_write_bytes
+
+RGB = ["model.in_channels=3", "data.channels=rgb"]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One table row: the fine-tuning experiment and, when it uses synthetic pretraining,
+    the overrides that make the matching pretraining run (same architecture)."""
+
+    name: str
+    experiment: str
+    pretrain_overrides: tuple[str, ...] | None = ()  # None: no synthetic pretraining
+    finetune_overrides: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def run_name(self) -> str:
+        return next((o.split("=", 1)[1] for o in self.finetune_overrides if o.startswith("name=")), self.experiment)
+
+    @property
+    def pretrain_name(self) -> str:
+        return "pretrain_synthetic" if self.experiment == "finetune_vicos" else f"pretrain_{self.run_name}"
+
+
+FULL = Row("CeDiRNet-3DoF (RGB-D)", "finetune_vicos")
+RGB_ONLY = Row("RGB only", "rgb_only", tuple(RGB))
+TABLE2 = (
+    FULL,
+    Row("w/o uncertainty weighting", "no_uncertainty", ("loss.uncertainty_weighting=false",)),
+    Row("w/o separate 3-DoF head", "shared_head", ("model.separate_heads=false",)),
+    Row("w/o angle regression", "no_angle", ("model.predict_angle=false",)),
+    RGB_ONLY,
+    Row("w/o synthetic pretraining (RGB-D)", "no_pretrain", None),
+    Row("w/o synthetic pretraining (RGB)", "no_pretrain", None, (*RGB, "name=no_pretrain_rgb")),
+)
+TABLES: dict[str, tuple[Row, ...]] = {"table2": TABLE2, "table3": (FULL,), "table4": (RGB_ONLY, FULL)}
+#: The splits each table is evaluated on (conf/split names).
+SPLITS = ("test", "novel_cloth", "novel_background", "novel_both")
+
+
+def check_dataset(root: Path) -> None:
+    if not root.is_dir() or not any(root.glob("**/annotations.json")):
+        raise DatasetError(root, "the ViCoS Towel Dataset is not there (no annotations.json found). Download it "
+                                 "and pass its folder: make reproduce-table2 VICOS_ROOT=/path/to/vicos_towels")
+
+
+def run_finished(run_dir: Path) -> bool:
+    from training.checkpoint import CheckpointError, load_checkpoint
+
+    try:
+        return bool(load_checkpoint(run_dir / "last.pt").get("finished", False))
+    except CheckpointError:
+        return False
+
+
+def plan_row(row: Row, runs_root: Path, dataset_root: Path, extra: Sequence[str]) -> list[tuple[Path, list[str]]]:
+    """(run_dir, train overrides) for each stage of a row, pretraining first."""
+    stages = []
+    common = [f"dataset_root={dataset_root}", *extra]
+    finetune = [f"experiment={row.experiment}", *common, *row.finetune_overrides]
+    if row.pretrain_overrides is not None:
+        pretrain_dir = runs_root / row.pretrain_name
+        stages.append((pretrain_dir, ["experiment=pretrain_synthetic", *common, *row.pretrain_overrides,
+                                      f"name={row.pretrain_name}", f"run_dir={pretrain_dir}"]))
+        finetune.append(f"pretrain_run={pretrain_dir}")
+    run_dir = runs_root / row.run_name
+    stages.append((run_dir, [*finetune, f"run_dir={run_dir}"]))
+    return stages
+
+
+def best_checkpoint(run_dir: Path) -> Path:
+    return run_dir / "best.pt" if (run_dir / "best.pt").is_file() else run_dir / "last.pt"
+
+
+def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[str], eval_size, device: str,
+                        threshold: float | None, batch_size: int) -> dict[str, dict[str, Any]]:
+    """{split: results} of one checkpoint (predictions at the checkpoint's training size)."""
+    from evaluation import evaluate_predictions
+    from training.data import TowelDataset
+    from training.inference import GraspPointDetector, predict_dataset
+
+    detector = GraspPointDetector.from_checkpoint(checkpoint, device=device)
+    threshold = detector.threshold if threshold is None else threshold
+    results = {}
+    for split in splits:
+        try:
+            dataset = TowelDataset(dataset_root, split=split, size=detector.size, channels=detector.channels,
+                                   max_depth_m=detector.max_depth_m, with_targets=False)
+        except DatasetError as exc:
+            if "selects no samples" in str(exc):
+                continue
+            raise
+        predictions = predict_dataset(detector.model, detector.localizer, dataset, device, batch_size=batch_size,
+                                      threshold=threshold / 4)
+        results[split] = evaluate_predictions(dataset.samples, predictions, eval_size=eval_size,
+                                              score_threshold=threshold)
+    return results
+
+
+def assemble_tables(table: str, results: dict[str, dict[str, dict[str, Any]]], out: Path) -> list[Path]:
+    """Write the paper-style table(s) for ``table`` from {row: {split: results}}."""
+    from evaluation.tables import FORMATS, ablation_table, methods_table, tag_table
+
+    tables = {}
+    test_runs = {row: by_split["test"] for row, by_split in results.items() if "test" in by_split}
+    if not test_runs:
+        return []
+    if table == "table2":
+        tables["table2_ablation"] = ablation_table(test_runs)
+    if table == "table3":
+        tables["table3_tags"] = tag_table(test_runs)
+        subsets = {f"{row} / {split}": r for row, by_split in results.items() for split, r in by_split.items()}
+        tables["table3_subsets"] = ablation_table(subsets)
+    if table == "table4":
+        tables["table4_methods"] = methods_table(test_runs)
+    paths = []
+    for stem, content in tables.items():
+        for suffix, fmt in FORMATS.items():
+            path = out / f"{stem}.{suffix}"
+            atomic_write_bytes(path, content.render(fmt).encode())
+            paths.append(path)
+    return paths
+
+
+def run(cfg: DictConfig) -> dict[str, Any]:
+    from hydra import compose
+
+    from evaluation.evaluator import json_safe
+
+    if cfg.table not in TABLES:
+        raise KeyError(f"table={cfg.table!r}: choose one of {sorted(TABLES)}")
+    dataset_root, runs_root, out = Path(cfg.dataset_root), Path(cfg.runs_root), Path(cfg.out)
+    check_dataset(dataset_root)
+    checkpoints = OmegaConf.to_container(cfg.checkpoints, resolve=True) or {}
+    unknown = set(checkpoints) - {r.name for r in TABLES[cfg.table]}
+    if unknown:
+        raise KeyError(f"checkpoints: unknown row(s) {sorted(unknown)}; rows: {[r.name for r in TABLES[cfg.table]]}")
+    plan: list[dict[str, Any]] = []
+    results: dict[str, dict[str, dict[str, Any]]] = {}
+    for row in TABLES[cfg.table]:
+        checkpoint = Path(checkpoints[row.name]) if row.name in checkpoints else None
+        if checkpoint is None:
+            stages = plan_row(row, runs_root, dataset_root, list(cfg.train_overrides))
+            for run_dir, overrides in stages:
+                done = run_finished(run_dir)
+                plan.append({"row": row.name, "run_dir": str(run_dir), "finished": done,
+                             "command": "python -m training " + " ".join(overrides)})
+                print(f"[reproduce] {'done ' if done else 'TODO '} {plan[-1]['command']}")
+                if not done and not cfg.dry_run:
+                    from training.train import run as train_run
+
+                    train_run(compose(config_name="train", overrides=overrides))
+            checkpoint = best_checkpoint(stages[-1][0])
+        if not checkpoint.is_file():
+            print(f"[reproduce] {row.name}: no checkpoint yet ({checkpoint}); row left out")
+            continue
+        results[row.name] = evaluate_checkpoint(checkpoint, dataset_root, list(cfg.splits),
+                                                tuple(cfg.eval_size) if cfg.eval_size else None, cfg.device,
+                                                cfg.threshold, int(cfg.batch_size))
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "plan.json", json.dumps(plan, indent=1).encode())
+    atomic_write_bytes(out / "results.json", json.dumps(json_safe(results), indent=1).encode())
+    paths = assemble_tables(cfg.table, results, out)
+    for path in paths:
+        if path.suffix == ".md":
+            print(path.read_text())
+    return {"plan": plan, "tables": [str(p) for p in paths], "rows": sorted(results)}
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="reproduce")
+def main(cfg: DictConfig) -> None:
+    run(cfg)
+
+
+if __name__ == "__main__":
+    main()
