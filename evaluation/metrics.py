@@ -24,11 +24,13 @@ def rates(tp: np.ndarray, n_pred: np.ndarray, n_gt: np.ndarray) -> tuple[np.ndar
     tp = np.asarray(tp, dtype=np.float64)
     n_pred = np.asarray(n_pred, dtype=np.float64)
     n_gt = np.asarray(n_gt, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        precision = np.where(n_pred > 0, tp / np.maximum(n_pred, 1), 1.0)
-        recall = np.where(n_gt > 0, tp / np.maximum(n_gt, 1), 1.0)
-        total = n_pred + n_gt
-        f1 = np.where(total > 0, 2.0 * tp / np.maximum(total, 1), 1.0)
+    shape = np.broadcast_shapes(tp.shape, n_pred.shape, n_gt.shape)
+    # np.divide with ``where`` writes 1 wherever the denominator is empty, with no
+    # temporaries: the sweep calls this on (images x thresholds) arrays.
+    precision = np.divide(tp, n_pred, out=np.ones(shape), where=n_pred > 0)
+    recall = np.divide(tp, n_gt, out=np.ones(shape), where=n_gt > 0)
+    total = n_pred + n_gt
+    f1 = np.divide(2.0 * tp, total, out=np.ones(shape), where=total > 0)
     return precision, recall, f1
 
 
