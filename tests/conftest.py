@@ -10,8 +10,17 @@ For other variants call ``fixtures.vicos_tree.build_vicos_tree(tmp_path, ...)``.
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import pytest
-from fixtures.vicos_tree import VicosTree, build_vicos_tree
+
+# Make ``fixtures`` importable from any test under any --import-mode (prepend mode does
+# this by itself; importlib mode does not).
+if str(Path(__file__).resolve().parent) not in sys.path:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from fixtures.vicos_tree import VicosTree, build_vicos_tree  # noqa: E402
 
 
 @pytest.fixture
