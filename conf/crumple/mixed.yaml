@@ -1,0 +1,29 @@
+# The simulated sequence: drop from 70 cm with tilt, in-air forces, grasp actions, folds, settling.
+mode_weights: {drop: 0.2, hang_drop: 0.2, crumple: 0.3, fold: 0.3}
+drop_height_m: 0.70
+drop_xy_jitter_m: 0.05
+tilt_max_deg: 60.0
+air_force_count_range: [0, 3]
+air_force_weight_range: [0.3, 1.5]     # multiples of the towel's weight
+action_count_range: [1, 3]
+action_kinds: [drag, lift, push]
+fold_count_range: [1, 2]
+hang_time_range_s: [0.6, 1.2]
+grasp_frequency_rad_s: 12.0
+grasp_force_cap_weights: 4.0
+physics:
+  timestep_s: 0.004
+  solver: CG
+  iterations: 30
+  tolerance: 1.0e-6
+  cone: elliptic
+  impratio: 10.0
+  contact_solref: [0.008, 1.0]
+  contact_solimp: [0.95, 0.99, 0.0005]
+settle:
+  speed_threshold_m_s: 0.05
+  hold_time_s: 0.1
+  max_time_s: 6.0
+  clutter_max_time_s: 1.5
+  explode_speed_m_s: 25.0
+  penetration_tolerance_m: 0.006

@@ -1,0 +1,15 @@
+# Off-screen rendering and optional sensor effects (applied to images only, never to labels).
+shadow_size: 1024
+multisamples: 4
+depth_noise: none                 # none | kinect_v2
+min_towel_pixels: 400
+visibility_depth_tolerance_m: 0.008
+visibility_pixel_radius: 2
+effects:
+  probability: 0.0                # chance that a sample gets camera effects at all
+  noise_sigma_range: [0.0, 6.0]
+  blur_probability: 0.3
+  blur_sigma_range: [0.3, 1.2]
+  exposure_range: [0.8, 1.25]
+  jpeg_probability: 0.3
+  jpeg_quality_range: [40, 90]

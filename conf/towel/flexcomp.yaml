@@ -1,0 +1,18 @@
+# Default cloth: a MuJoCo flexcomp grid (shell elasticity with bending plasticity).
+# Ranges are drawn per sample; see docs/simgen.md for where the numbers come from.
+model: flexcomp
+side_range_m: [0.24, 0.45]        # each side; the paper's range
+grid_spacing_m: 0.03              # a vertex every 3 cm, as the paper's ellipsoid grid
+areal_density_range_kg_m2: [0.15, 0.50]
+young_range_pa: [4.0e7, 1.6e8]    # log-uniform
+thickness_m: 2.3e-4
+poisson: 0.3
+damping: 0.01
+yield_range: [0.001, 0.004]       # bending plasticity: folds stay folded
+friction_range: [0.5, 1.0]
+radius_m: 0.003
+selfcollide: auto
+air_damping_per_s: 2.0
+element_thickness_m: 0.004
+tendon_stiffness: 200.0
+tendon_damping: 0.5

@@ -1,0 +1,270 @@
+"""Typed, strictly checked configuration sections for the sampler.
+
+Hydra hands the sampler plain mappings (one per config group). Each is turned into a
+frozen dataclass here, so a typo such as ``towel.masss=0.1`` fails at construction with
+an error that names the full key and suggests the closest valid one, instead of being
+silently ignored.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+
+class ConfigError(ValueError):
+    """A sampler config key is unknown, missing or has an invalid value; the message names the key."""
+
+
+Range = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class TowelConfig:
+    """Cloth model and the ranges its physical parameters are drawn from (SI units)."""
+
+    model: str = "flexcomp"                       # flexcomp | ellipsoid_grid
+    side_range_m: Range = (0.24, 0.45)            # each side drawn independently
+    grid_spacing_m: float = 0.03                  # distance between simulated vertices
+    areal_density_range_kg_m2: Range = (0.15, 0.50)  # napkins ~0.15, bath towels ~0.5
+    young_range_pa: Range = (4.0e7, 1.6e8)        # log-uniform; with thickness gives membrane + bending stiffness
+    thickness_m: float = 2.3e-4
+    poisson: float = 0.3
+    damping: float = 0.01
+    yield_range: Range = (0.001, 0.004)           # bending plasticity: keeps folds instead of springing back
+    friction_range: Range = (0.5, 1.0)
+    radius_m: float = 0.003                       # collision radius of the cloth surface
+    selfcollide: str = "auto"
+    air_damping_per_s: float = 2.0                # vertex velocity damping rate (air drag), 1/s
+    element_thickness_m: float = 0.004            # ellipsoid_grid: half-height of each ellipsoid element
+    tendon_stiffness: float = 200.0               # ellipsoid_grid: N/m of the neighbour springs
+    tendon_damping: float = 0.5
+
+
+@dataclass(frozen=True)
+class ClutterConfig:
+    probability: float = 0.5                      # fraction of samples with clutter (the real set: half)
+    count_range: tuple[int, int] = (1, 5)
+    on_towel_fraction: float = 0.5                # fraction of objects dropped onto the towel
+    kinds: tuple[str, ...] = ("box", "sphere", "cylinder", "capsule", "ellipsoid", "mug", "bottle", "can",
+                              "carton")
+    mass_range_kg: Range = (0.05, 0.35)
+    scale_range: Range = (0.8, 1.25)              # multiplies each kind's nominal size
+    friction_range: Range = (0.5, 1.0)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    table_half_size_m: tuple[float, float] = (0.6, 0.6)
+    table_thickness_m: float = 0.03
+    table_friction_range: Range = (0.5, 1.0)
+    clutter: ClutterConfig = field(default_factory=ClutterConfig)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Solver settings; chosen for speed with stable cloth contact (see docs/simgen.md)."""
+
+    timestep_s: float = 0.004
+    solver: str = "CG"                            # CG | Newton | PGS
+    iterations: int = 30
+    tolerance: float = 1e-6
+    cone: str = "elliptic"                        # elliptic + impratio stops friction creep
+    impratio: float = 10.0
+    contact_solref: tuple[float, float] = (0.008, 1.0)
+    contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
+
+
+@dataclass(frozen=True)
+class SettleConfig:
+    speed_threshold_m_s: float = 0.05             # every vertex/object moved less than this * hold time ...
+    hold_time_s: float = 0.1                      # ... in two consecutive windows of this length = settled
+    max_time_s: float = 6.0                       # simulated-time budget for the whole sequence
+    clutter_max_time_s: float = 1.5               # extra budget after clutter is placed
+    explode_speed_m_s: float = 25.0
+    penetration_tolerance_m: float = 0.006
+
+
+@dataclass(frozen=True)
+class CrumpleConfig:
+    """The simulated sequence: drop, in-air forces, grasp actions, folds, settling."""
+
+    mode_weights: dict[str, float] = field(default_factory=lambda: {
+        "drop": 0.2, "hang_drop": 0.2, "crumple": 0.3, "fold": 0.3})
+    drop_height_m: float = 0.70
+    drop_xy_jitter_m: float = 0.05
+    tilt_max_deg: float = 60.0
+    air_force_count_range: tuple[int, int] = (0, 3)
+    air_force_weight_range: Range = (0.3, 1.5)    # in multiples of the towel's weight
+    action_count_range: tuple[int, int] = (1, 3)  # crumple mode: grasp actions after landing
+    action_kinds: tuple[str, ...] = ("drag", "lift", "push")
+    fold_count_range: tuple[int, int] = (1, 2)
+    hang_time_range_s: Range = (0.6, 1.2)
+    grasp_frequency_rad_s: float = 12.0           # PD natural frequency relative to the towel mass
+    grasp_force_cap_weights: float = 4.0          # force cap in multiples of the towel's weight
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    settle: SettleConfig = field(default_factory=SettleConfig)
+
+
+@dataclass(frozen=True)
+class LightsConfig:
+    count_range: tuple[int, int] = (1, 3)
+    spot_probability: float = 0.3
+    kelvin_range: Range = (2000.0, 6500.0)
+    height_m: float = 1.0                         # the paper: light 1 m above the ground
+    zenith_max_deg: float = 55.0
+    diffuse_range: Range = (0.4, 0.8)             # intensity of the first light; others are dimmer
+    ambient_range: Range = (0.05, 0.25)
+    headlight_range: Range = (0.0, 0.2)
+    shadows: bool = True
+    spot_cutoff_range_deg: Range = (25.0, 50.0)
+
+
+@dataclass(frozen=True)
+class TexturesConfig:
+    split: str = "train"                          # train | test | all (see simgen/textures.py for the rule)
+    resolution: int = 256
+    towel_families: dict[str, float] = field(default_factory=lambda: {
+        "plain_white": 1.0, "plain_pastel": 1.0, "checkered": 1.0, "stripes": 1.0, "waffle": 1.0, "linen": 1.0})
+    table_families: dict[str, float] = field(default_factory=lambda: {
+        "wood": 1.0, "tablecloth": 1.0, "plain_desk": 1.0, "poster": 1.0})
+    user_image_dir: str | None = None             # optional folder of images used as extra textures
+    user_image_probability: float = 0.0           # chance that a towel/table texture comes from that folder
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Pinhole intrinsics (pixels, pixel centres at integer coordinates) and the pose distribution."""
+
+    width: int = 512
+    height: int = 512
+    fx: float = 618.039                           # 45 deg vertical field of view at 512 px
+    fy: float = 618.039
+    cx: float | None = None                       # None = image centre, (width - 1) / 2
+    cy: float | None = None
+    distance_range_m: Range = (0.75, 0.85)
+    elevation_range_deg: Range = (70.0, 90.0)
+    azimuth_range_deg: Range = (0.0, 360.0)
+    target_jitter_m: float = 0.03
+
+
+@dataclass(frozen=True)
+class EffectsConfig:
+    """Optional camera effects applied to the RGB image only (labels are unaffected)."""
+
+    probability: float = 0.0
+    noise_sigma_range: Range = (0.0, 6.0)         # Gaussian pixel noise, in 8-bit levels
+    blur_probability: float = 0.3
+    blur_sigma_range: Range = (0.3, 1.2)
+    exposure_range: Range = (0.8, 1.25)           # gain on linear intensity
+    jpeg_probability: float = 0.3
+    jpeg_quality_range: tuple[int, int] = (40, 90)
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    shadow_size: int = 1024
+    multisamples: int = 4
+    effects: EffectsConfig = field(default_factory=EffectsConfig)
+    depth_noise: str = "none"                     # none | kinect_v2
+    min_towel_pixels: int = 400                   # fewer visible towel pixels -> no_towel_in_view
+    visibility_depth_tolerance_m: float = 0.008   # corner vs rendered depth (corner lies on the outline)
+    visibility_pixel_radius: int = 2
+
+
+T = TypeVar("T")
+
+
+def parse_section(cls: type[T], values: Any, name: str) -> T:
+    """Build dataclass ``cls`` from a mapping, naming ``name.key`` in every error."""
+    if isinstance(values, cls):
+        return values
+    values = _plain(values)
+    if values is None:
+        values = {}
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"config section '{name}' must be a mapping, got {type(values).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    unknown = [k for k in values if k not in fields and k != "_target_"]
+    if unknown:
+        key = unknown[0]
+        close = difflib.get_close_matches(str(key), list(fields), n=1)
+        hint = f"; did you mean '{name}.{close[0]}'?" if close else ""
+        raise ConfigError(f"unknown config key '{name}.{key}'{hint} Valid keys: {', '.join(sorted(fields))}")
+    kwargs = {}
+    for key, value in values.items():
+        if key == "_target_":
+            continue
+        kwargs[key] = _coerce(hints[key], value, f"{name}.{key}")
+    return cls(**kwargs)
+
+
+def _plain(values: Any) -> Any:
+    try:
+        from omegaconf import DictConfig, ListConfig, OmegaConf
+    except ImportError:  # pragma: no cover - omegaconf is a dependency
+        return values
+    if isinstance(values, DictConfig | ListConfig):
+        return OmegaConf.to_container(values, resolve=True)
+    return values
+
+
+def _coerce(hint: Any, value: Any, key: str) -> Any:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        return parse_section(hint, value, key)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _coerce(inner[0], value, key)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"config key '{key}' must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(args[0], v, key) for v in value)
+        if len(value) != len(args):
+            raise ConfigError(f"config key '{key}' must have {len(args)} entries, got {list(value)!r}")
+        return tuple(_coerce(a, v, key) for a, v in zip(args, value))
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"config key '{key}' must be a mapping, got {value!r}")
+        return {str(k): _coerce(args[1], v, f"{key}.{k}") for k, v in value.items()}
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"config key '{key}' must be a number, got {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config key '{key}' must be an integer, got {value!r}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"config key '{key}' must be true or false, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"config key '{key}' must be a string, got {value!r}")
+        return value
+    return value
+
+
+def check_choice(value: str, choices: tuple[str, ...], key: str) -> None:
+    if value not in choices:
+        raise ConfigError(f"config key '{key}' is {value!r}; expected one of {', '.join(choices)}")
+
+
+def check_weights(weights: dict[str, float], choices: tuple[str, ...], key: str) -> None:
+    for name, w in weights.items():
+        check_choice(name, choices, f"{key}.{name}")
+        if w < 0:
+            raise ConfigError(f"config key '{key}.{name}' must be >= 0, got {w}")
+    if not weights or sum(weights.values()) <= 0:
+        raise ConfigError(f"config key '{key}' needs at least one positive weight")

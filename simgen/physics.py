@@ -1,0 +1,213 @@
+"""Runs the crumpling sequence, detects settling and rejects unstable simulations.
+
+The loop steps MuJoCo with force-only actions from simgen.crumple and stops as soon as
+every towel vertex (and clutter object) has been slower than a threshold for a hold
+time, which is where most of the speed comes from: a typical sample settles in 2-4 s of
+simulated time instead of a fixed budget. A simulation that produces NaN (MuJoCo then
+resets the state and raises a warning, which is checked), explodes, sinks into the
+table, leaves the table or does not settle in time is reported with a reason, never
+raised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from simgen.config import CrumpleConfig
+from simgen.crumple import Grasp, Push, air_pushes, fold_action, ground_actions, hang_grasp, initial_pose
+from simgen.scene import Scene
+
+GRAVITY = 9.81
+_CHECK_EVERY = 5
+
+
+@dataclass
+class SimulationResult:
+    ok: bool
+    reason: str | None
+    steps: int
+    sim_time_s: float
+    actions: list[dict] = field(default_factory=list)
+    start_pose: dict = field(default_factory=dict)
+    folds: int = 0
+
+
+class _Unstable(Exception):
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class CrumpleSimulation:
+    """Drives one scene through one crumple mode; see :meth:`run`."""
+
+    def __init__(self, scene: Scene, cfg: CrumpleConfig, yaw_range_deg: tuple[float, float] = (0.0, 360.0)) -> None:
+        self.scene = scene
+        self.cfg = cfg
+        self.yaw_range_deg = yaw_range_deg
+        self.model, self.data, self.cloth = scene.model, scene.data, scene.cloth
+        self.mass = float(scene.spec.towel.mass_kg)
+        self.weight = self.mass * GRAVITY
+        self.steps = 0
+        self._still = 0
+        self._snapshot: np.ndarray | None = None
+        self._half = np.asarray(scene.spec.table_half_size_m)
+
+    # ------------------------------------------------------------------ the sequence
+    def run(self, rng: np.random.Generator, mode: str) -> SimulationResult:
+        cfg = self.cfg
+        start, start_meta = initial_pose(rng, self.cloth, mode, cfg, self.yaw_range_deg)
+        self.cloth.set_positions(self.data, start)
+        mujoco.mj_forward(self.model, self.data)
+        pushes: list[Push] = air_pushes(rng, self.cloth, cfg, self.weight) if mode in ("drop", "crumple") else []
+        grasps: list[Grasp] = [hang_grasp(rng, self.cloth, cfg)] if mode == "hang_drop" else []
+        folds_total = int(rng.integers(cfg.fold_count_range[0], cfg.fold_count_range[1] + 1)) if mode == "fold" else 0
+        folds_done = 0
+        landed = mode == "flat"
+        planned = mode == "flat"
+        record = [p.as_meta() for p in pushes] + [g.as_meta() for g in grasps]
+        try:
+            while True:
+                t = self.data.time
+                if t > cfg.settle.max_time_s:
+                    return self._result(False, "not_settled", record, start_meta, folds_done)
+                if not landed and t > 0.3 and all(g.end < t for g in grasps):
+                    pos = self.cloth.positions(self.data)
+                    landed = pos[:, 2].min() < 0.03 and self._max_speed() < 0.6
+                if landed and not planned:
+                    new = ground_actions(rng, self.cloth, self.cloth.positions(self.data), mode, cfg, t + 0.05)
+                    grasps += new
+                    record += [g.as_meta() for g in new]
+                    planned = True
+                    folds_done += sum(g.kind.startswith("fold") for g in new)
+                if planned and folds_done < folds_total and all(g.end + 0.3 < t for g in grasps):
+                    axis = 1 - int(grasps[-1].kind.endswith("y")) if grasps else 0
+                    new = [fold_action(rng, self.cloth, self.cloth.positions(self.data), axis, t + 0.05)]
+                    grasps += new
+                    record += [g.as_meta() for g in new]
+                    folds_done += 1
+                active = self._apply_forces(t, pushes, grasps)
+                if planned and not active and folds_done >= folds_total \
+                        and all(g.end + 0.1 < t for g in grasps) and self._settled():
+                    break
+                self._step()
+        except _Unstable as err:
+            return self._result(False, err.reason, record, start_meta, folds_done)
+        reason = self._final_check()
+        return self._result(reason is None, reason, record, start_meta, folds_done)
+
+    def settle_clutter(self) -> str | None:
+        """Step after clutter was placed until everything rests; returns a rejection reason or None."""
+        self._still, self._snapshot = 0, None
+        t_end = self.data.time + self.cfg.settle.clutter_max_time_s
+        try:
+            mujoco.mj_forward(self.model, self.data)
+            while True:
+                if self.data.time > t_end:
+                    return "not_settled"
+                self.data.xfrc_applied[:] = 0
+                if self.data.time > 0.1 and self._settled():
+                    break
+                self._step()
+        except _Unstable as err:
+            return err.reason
+        return self._final_check()
+
+    # ------------------------------------------------------------------ pieces
+    def _apply_forces(self, t: float, pushes: list[Push], grasps: list[Grasp]) -> bool:
+        d = self.data
+        d.xfrc_applied[:] = 0
+        active = False
+        bodies = self.cloth.bodies
+        for p in pushes:
+            if p.start <= t < p.start + p.duration:
+                d.xfrc_applied[bodies[p.vertices], :3] += p.force / len(p.vertices)
+                active = True
+        wn = self.cfg.grasp_frequency_rad_s
+        for g in grasps:
+            if not (g.start <= t < g.end):
+                continue
+            active = True
+            pos = self.cloth.positions(d)
+            vel = self.cloth.velocities(d)
+            if g.origin is None:
+                g.origin = [pos[patch].copy() for patch in g.patches]
+            k = g.stiffness_scale
+            kp, kd = self.mass * (wn * k) ** 2, 2.0 * 0.8 * self.mass * wn * k
+            cap = self.cfg.grasp_force_cap_weights * self.weight / len(g.patches)
+            for hand, patch in enumerate(g.patches):
+                force = (kp * (g.targets(t, hand) - pos[patch]) - kd * vel[patch]) / len(patch)
+                total = np.linalg.norm(force.sum(0))
+                if total > cap:
+                    force *= cap / total
+                d.xfrc_applied[bodies[patch], :3] += force
+        return active
+
+    def _step(self) -> None:
+        mujoco.mj_step(self.model, self.data)
+        self.steps += 1
+        if self.steps % _CHECK_EVERY:
+            return
+        d = self.data
+        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.isfinite(d.qvel).all() \
+                or not np.isfinite(d.qpos).all():
+            raise _Unstable("nan")
+        if np.abs(d.qvel).max() > self.cfg.settle.explode_speed_m_s:
+            raise _Unstable("exploded")
+        z = self.cloth.positions(d)[:, 2]
+        if z.min() < -0.2:  # fell through; smaller sinkage is judged once settled
+            pos = self.cloth.positions(d)
+            raise _Unstable("off_table" if self._outside_table(pos) else "penetration")
+
+    def _max_speed(self) -> float:
+        v = self.cloth.velocities(self.data)
+        speed = float(np.sqrt((v * v).sum(1)).max())
+        if len(self.scene.clutter_bodies):
+            active = self.model.body_gravcomp[self.scene.clutter_bodies] == 0
+            if active.any():
+                lin = np.array([self.data.qvel[a:a + 3] for a in self.scene.clutter_dof[active]])
+                speed = max(speed, float(np.linalg.norm(lin, axis=1).max()))
+        return speed
+
+    def _settled(self) -> bool:
+        """True once every towel vertex and placed object moved less than the threshold speed
+        times the hold time over two consecutive hold windows. Window displacement, not the
+        instantaneous speed, so contact jitter of a single vertex does not count as motion."""
+        window = max(1, int(round(self.cfg.settle.hold_time_s / self.model.opt.timestep)))
+        if self.steps % window:
+            return False
+        snapshot = np.concatenate([self.cloth.positions(self.data), self.scene.clutter_positions()])
+        previous, self._snapshot = getattr(self, "_snapshot", None), snapshot
+        if previous is None or previous.shape != snapshot.shape:
+            self._still = 0
+            return False
+        moved = float(np.linalg.norm(snapshot - previous, axis=1).max())
+        limit = self.cfg.settle.speed_threshold_m_s * self.cfg.settle.hold_time_s
+        self._still = self._still + 1 if moved < limit else 0
+        return self._still >= 2
+
+    def _outside_table(self, pos: np.ndarray) -> bool:
+        return bool((np.abs(pos[:, :2]) > self._half[None]).any())
+
+    def _final_check(self) -> str | None:
+        pos = self.cloth.positions(self.data)
+        if self._outside_table(pos):
+            return "off_table"
+        tol = self.cfg.settle.penetration_tolerance_m
+        if pos[:, 2].min() < -tol:
+            return "penetration"
+        d = self.data
+        if d.ncon and d.contact.dist[:d.ncon].min() < -tol:
+            return "penetration"
+        clutter = self.scene.clutter_positions()
+        active = self.model.body_gravcomp[self.scene.clutter_bodies] == 0 if len(clutter) else []
+        if len(clutter) and np.any(active) and (np.abs(clutter[active, :2]) > self._half[None]).any():
+            return "off_table"
+        return None
+
+    def _result(self, ok, reason, record, start_meta, folds) -> SimulationResult:
+        return SimulationResult(ok=ok, reason=reason, steps=self.steps, sim_time_s=float(self.data.time),
+                                actions=record, start_pose=start_meta, folds=folds)

@@ -1,0 +1,252 @@
+"""Scene builder: table, towel, clutter objects, lights and camera as one compiled MjModel.
+
+Compiling a whole scene costs ~5-10 ms here, so every sample gets its own model with its
+own towel size, stiffness and clutter set (no compromise on randomisation), while the
+expensive GL context is reused by the renderer. Things that depend on where the towel
+comes to rest (camera and light poses, clutter placement) are state or model fields that
+are written after the simulation, not rebuilt.
+
+Instance ids (instance mask): 0 background/table, 1 towel, 2 + k clutter object k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from simgen.camera import CameraPose, Intrinsics
+from simgen.cloth import TOWEL_NAME, ClothHandle, TowelParams, add_ellipsoid_grid, flexcomp_xml
+from simgen.config import PhysicsConfig
+from simgen.meshes import MESH_KINDS, make_mesh
+
+PRIMITIVE_KINDS = ("box", "sphere", "cylinder", "capsule", "ellipsoid")
+CLUTTER_KINDS = PRIMITIVE_KINDS + MESH_KINDS
+TOWEL_INSTANCE = 1
+FIRST_CLUTTER_INSTANCE = 2
+CAMERA_NAME = "camera"
+#: Where clutter waits (weightless, out of everything's way) until it is placed.
+PARKING_XY = (3.0, 3.0)
+
+
+@dataclass(frozen=True)
+class ClutterObject:
+    kind: str
+    size: tuple[float, ...]        # geom size for primitives; (scale,) for meshes
+    mass_kg: float
+    friction: float
+    on_towel: bool
+    texture: np.ndarray = field(repr=False, compare=False)
+
+    def half_height(self) -> float:
+        if self.kind in MESH_KINDS:
+            return make_mesh(self.kind).half_height * self.size[0]
+        if self.kind in ("box", "ellipsoid"):
+            return self.size[2]
+        if self.kind == "sphere":
+            return self.size[0]
+        if self.kind == "cylinder":
+            return self.size[1]
+        return self.size[0] + self.size[1]  # capsule standing
+
+    def footprint_radius(self) -> float:
+        if self.kind in MESH_KINDS:
+            return make_mesh(self.kind).radius * self.size[0]
+        if self.kind in ("box", "ellipsoid"):
+            return float(np.hypot(self.size[0], self.size[1]))
+        return self.size[0]
+
+    def as_meta(self) -> dict:
+        return dict(kind=self.kind, size=list(self.size), mass_kg=self.mass_kg, friction=self.friction,
+                    on_towel=self.on_towel)
+
+
+@dataclass(frozen=True)
+class LightParams:
+    kind: str                      # directional | spot
+    kelvin: float
+    colour: tuple[float, float, float]
+    diffuse: float
+    direction: tuple[float, float, float]   # unit vector, pointing down towards the table
+    offset_xy: tuple[float, float]           # light position relative to the towel centre
+    height_m: float
+    cutoff_deg: float
+    castshadow: bool
+
+    def as_meta(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class SceneSpec:
+    """Everything needed to build one scene; drawn by the sampler from its random stream."""
+
+    towel: TowelParams
+    towel_texture: np.ndarray
+    table_texture: np.ndarray
+    table_texture_repeat_m: float
+    table_half_size_m: tuple[float, float]
+    table_thickness_m: float
+    table_friction: float
+    clutter: list[ClutterObject]
+    lights: list[LightParams]
+    ambient: float
+    headlight: float
+    intrinsics: Intrinsics
+    physics: PhysicsConfig
+    shadow_size: int
+    multisamples: int
+
+
+class Scene:
+    """A compiled scene and named readouts of its parts."""
+
+    def __init__(self, model: mujoco.MjModel, spec: SceneSpec) -> None:
+        self.model = model
+        self.spec = spec
+        self.data = mujoco.MjData(model)
+        self.cloth = ClothHandle(model, spec.towel)
+        self.camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA_NAME)
+        self.table_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "table")
+        self.clutter_bodies = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"clutter_{k}")
+                                        for k in range(len(spec.clutter))], dtype=int)
+        self.clutter_qpos = np.array([model.jnt_qposadr[model.body_jntadr[b]] for b in self.clutter_bodies], int)
+        self.clutter_dof = np.array([model.jnt_dofadr[model.body_jntadr[b]] for b in self.clutter_bodies], int)
+        # geom id -> instance id; towel geoms (ellipsoid grid) are 1, clutter 2 + k, the rest 0
+        inst = np.zeros(model.ngeom, dtype=np.int32)
+        body_to_inst = {int(b): FIRST_CLUTTER_INSTANCE + k for k, b in enumerate(self.clutter_bodies)}
+        for g in range(model.ngeom):
+            b = int(model.geom_bodyid[g])
+            if b in self.cloth.body_set:
+                inst[g] = TOWEL_INSTANCE
+            else:
+                inst[g] = body_to_inst.get(b, 0)
+        self.geom_instance = inst
+        self.reset_clutter()
+
+    # ------------------------------------------------------------------ state writers
+    def reset_clutter(self) -> None:
+        """Park every clutter object, weightless, far outside the table."""
+        for k, b in enumerate(self.clutter_bodies):
+            self.model.body_gravcomp[b] = 1.0
+            q = self.clutter_qpos[k]
+            self.data.qpos[q:q + 7] = [PARKING_XY[0] + 0.4 * k, PARKING_XY[1], 0.5, 1, 0, 0, 0]
+            self.data.qvel[self.clutter_dof[k]:self.clutter_dof[k] + 6] = 0
+
+    def place_clutter(self, k: int, position: np.ndarray, quat: np.ndarray) -> None:
+        b = self.clutter_bodies[k]
+        self.model.body_gravcomp[b] = 0.0
+        q = self.clutter_qpos[k]
+        self.data.qpos[q:q + 3] = position
+        self.data.qpos[q + 3:q + 7] = quat
+        self.data.qvel[self.clutter_dof[k]:self.clutter_dof[k] + 6] = 0
+
+    def clutter_positions(self) -> np.ndarray:
+        return np.array([self.data.qpos[q:q + 3] for q in self.clutter_qpos]).reshape(-1, 3)
+
+    def clutter_speeds(self) -> np.ndarray:
+        return np.array([np.abs(self.data.qvel[d:d + 6]).max() for d in self.clutter_dof])
+
+    def set_camera(self, pose: CameraPose) -> None:
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, pose.mujoco_matrix().flatten())
+        self.model.cam_pos[self.camera_id] = pose.t
+        self.model.cam_quat[self.camera_id] = quat
+
+    def set_lights(self, centre_xy: np.ndarray) -> None:
+        """Place the lights relative to where the towel came to rest."""
+        for i, light in enumerate(self.spec.lights):
+            self.model.light_pos[i] = [centre_xy[0] + light.offset_xy[0], centre_xy[1] + light.offset_xy[1],
+                                       light.height_m]
+            self.model.light_dir[i] = light.direction
+
+
+def _material(spec: mujoco.MjSpec, name: str, image: np.ndarray, **kwargs) -> None:
+    h, w = image.shape[:2]
+    tex = spec.add_texture(name=f"{name}_tex", type=mujoco.mjtTexture.mjTEXTURE_2D, width=w, height=h, nchannel=3)
+    tex.data = np.ascontiguousarray(image, dtype=np.uint8).tobytes()
+    mat = spec.add_material(name=name, **kwargs)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{name}_tex"
+
+
+_BASE_XML = """
+<mujoco model="towel_scene">
+  <option timestep="{dt}" integrator="discrete" solver="{solver}" tolerance="{tol}" iterations="{iters}"
+          cone="{cone}" impratio="{impratio}"/>
+  <size memory="48M"/>
+  <statistic extent="1" center="0 0 0.2"/>
+  <visual>
+    <global offwidth="{w}" offheight="{h}" fovy="{fovy}"/>
+    <quality shadowsize="{shadow}" offsamples="{msaa}"/>
+    <map znear="0.02" zfar="10"/>
+    <headlight diffuse="{head} {head} {head}" ambient="{amb} {amb} {amb}" specular="0 0 0"/>
+  </visual>
+  <worldbody>
+    <geom name="table" type="plane" size="{tx} {ty} 0.05" material="table" friction="{tfric} 0.005 0.0001"/>
+    <geom name="table_body" type="box" size="{tx} {ty} {tz}" pos="0 0 {tzpos}" rgba="0.3 0.25 0.2 1"
+          contype="0" conaffinity="0"/>
+    <camera name="{cam}" pos="0 0 1" fovy="{fovy}"/>
+    {towel}
+  </worldbody>
+</mujoco>
+"""
+
+
+def build_scene(s: SceneSpec) -> Scene:
+    """Compile the scene described by ``s``."""
+    p = s.physics
+    towel_xml = flexcomp_xml(s.towel, "towel", p.contact_solref, p.contact_solimp) if s.towel.model == "flexcomp" \
+        else ""
+    xml = _BASE_XML.format(
+        dt=p.timestep_s, solver=p.solver, tol=p.tolerance, iters=p.iterations, cone=p.cone, impratio=p.impratio,
+        w=s.intrinsics.width, h=s.intrinsics.height, fovy=s.intrinsics.fovy_deg, shadow=s.shadow_size,
+        msaa=s.multisamples, head=s.headlight, amb=s.ambient, tx=s.table_half_size_m[0], ty=s.table_half_size_m[1],
+        tz=s.table_thickness_m / 2, tzpos=-s.table_thickness_m / 2 - 0.002, tfric=s.table_friction, cam=CAMERA_NAME,
+        towel=towel_xml)
+    spec = mujoco.MjSpec.from_string(xml)
+    _material(spec, "towel", s.towel_texture, specular=0.05, shininess=0.1)
+    _material(spec, "table", s.table_texture, specular=0.2, shininess=0.3,
+              texrepeat=[1.0 / s.table_texture_repeat_m, 1.0 / s.table_texture_repeat_m], texuniform=True)
+    if s.towel.model == "ellipsoid_grid":
+        add_ellipsoid_grid(spec, s.towel, "towel", p.contact_solref, p.contact_solimp)
+    for k, obj in enumerate(s.clutter):
+        _add_clutter(spec, k, obj, p)
+    for i, light in enumerate(s.lights):
+        col = np.asarray(light.colour) * light.diffuse
+        spec.worldbody.add_light(
+            name=f"light_{i}", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL if light.kind == "directional"
+            else mujoco.mjtLightType.mjLIGHT_SPOT, pos=[0, 0, light.height_m], dir=list(light.direction),
+            diffuse=col.tolist(), specular=(0.2 * col).tolist(), ambient=(0.3 * s.ambient * np.asarray(light.colour))
+            .tolist(), castshadow=light.castshadow, cutoff=light.cutoff_deg, exponent=2.0)
+    try:
+        model = spec.compile()
+    except ValueError as err:
+        raise RuntimeError(f"MuJoCo could not compile the scene: {err}") from err
+    return Scene(model, s)
+
+
+def _add_clutter(spec: mujoco.MjSpec, k: int, obj: ClutterObject, p: PhysicsConfig) -> None:
+    name = f"clutter_{k}"
+    _material(spec, f"{name}_mat", obj.texture, specular=0.3, shininess=0.4)
+    body = spec.worldbody.add_body(name=name, pos=[PARKING_XY[0] + 0.4 * k, PARKING_XY[1], 0.5], gravcomp=1.0)
+    body.add_freejoint(name=f"{name}_free")
+    common = dict(name=f"{name}_geom", mass=obj.mass_kg, friction=[obj.friction, 0.005, 0.0001],
+                  material=f"{name}_mat", solref=list(p.contact_solref), solimp=list(p.contact_solimp) + [0.5, 2.0])
+    if obj.kind in MESH_KINDS:
+        mesh = make_mesh(obj.kind)
+        m = spec.add_mesh(name=f"{name}_mesh")
+        m.uservert = mesh.vertices.flatten().tolist()
+        m.userface = mesh.faces.flatten().tolist()
+        m.usertexcoord = mesh.texcoords.flatten().tolist()
+        m.scale = [obj.size[0]] * 3
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_mesh", **common)
+        return
+    gtype = {"box": mujoco.mjtGeom.mjGEOM_BOX, "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+             "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER, "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+             "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID}[obj.kind]
+    size = list(obj.size) + [0.0] * (3 - len(obj.size))
+    body.add_geom(type=gtype, size=size, **common)
+
+
+__all__ = ["CLUTTER_KINDS", "ClutterObject", "LightParams", "Scene", "SceneSpec", "TOWEL_NAME", "build_scene"]
