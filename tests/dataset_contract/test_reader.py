@@ -120,3 +120,18 @@ def test_predictions_round_trip(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps({"images": {"k": {"points": [[1, 2]], "scores": [1, 2]}}}))
     with pytest.raises(DatasetError, match="bad.json: image 'k'"):
         read_predictions(tmp_path / "bad.json")
+
+
+def test_synthetic_tags_from_the_manifest_reach_the_breakdown(vicos_tree):
+    from evaluation import evaluate_predictions
+
+    keys = vicos_tree.keys
+    manifest = {"generator_version": "test", "sample_tags": {k: {"texture_family": "waffle" if i % 2 else "plain"}
+                                                             for i, k in enumerate(keys)}}
+    (vicos_tree.root / "manifest.json").write_text(json.dumps(manifest))
+    ds = open_dataset(vicos_tree.root)
+    assert ds.manifest["generator_version"] == "test"
+    assert ds[1].tags["texture_family"] == "waffle" and ds[1].tags["cloth"] == "big_towel"
+    results = evaluate_predictions(ds, {}, breakdown_tags=None)
+    assert set(results["by_tag"]["texture_family"]) == {"plain", "waffle"}
+    assert results["by_tag"]["texture_family"]["plain"]["num_images"] == 8
