@@ -77,11 +77,9 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     # Nearest corner. |c - p|^2 = |p|^2 + (|c|^2 - 2 c.p) and |p|^2 is the same for every
     # corner, so the nearest corner minimises score_k(p) = |c_k|^2 - 2 c_k.p, which is
     # separable: (N, H, 1) + (N, 1, W). Coordinates are centred on the image to keep the
-    # float32 scores small. Corner k gets a tie-break offset k * 0.5 / N px^2, so exact ties
-    # (frequent with integer corners) go to the lower index and pixels whose squared distances
-    # differ by less than 0.5 px^2 may go either way. The winner's (x, y, sin, cos) are
-    # gathered with a one-hot matmul: torch's argmin over a short leading axis and fancy
-    # indexing are each >10x slower than this on CPU.
+    # float32 scores small (exact for integer corners). Exact ties go to the lower corner
+    # index. The winner's (x, y, sin, cos) are gathered with a one-hot matmul: torch's argmin
+    # over a short leading axis and fancy indexing are each >10x slower than this on CPU.
     grid = _pixel_grid(height, width, device)  # (3, HW): x, y, 1
     pixels = height * width
     table = torch.stack([corners_xy[:, 0], corners_xy[:, 1], torch.sin(angles), torch.cos(angles)])  # (4, N)
@@ -90,20 +88,22 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     else:
         centre = torch.tensor([(width - 1) / 2.0, (height - 1) / 2.0], device=device)
         centred = corners_xy - centre
-        tie_break = torch.arange(count, device=device, dtype=torch.float32) * (0.5 / count)
-        row_term = ((centred**2).sum(dim=1) + tie_break)[:, None] - 2.0 * centred[:, 1:2] * (
-            grid[1, ::width] - centre[1])[None]
+        row_term = (centred**2).sum(dim=1)[:, None] - 2.0 * centred[:, 1:2] * (grid[1, ::width] - centre[1])[None]
         col_term = -2.0 * centred[:, 0:1] * (grid[0, :width] - centre[0])[None]
         score = (row_term[:, :, None] + col_term[:, None, :]).view(count, pixels)  # (N, HW)
         one_hot = (score <= score.amin(dim=0)).to(torch.float32)
+        tied = torch.nonzero(one_hot.sum(dim=0) > 1).flatten()  # rare: pixels exactly between corners
+        if tied.numel() > 0:
+            candidates = one_hot[:, tied]
+            one_hot[:, tied] = ((candidates.cumsum(dim=0) == 1) & (candidates > 0)).to(torch.float32)
         gathered = table @ one_hot  # (4, HW): x, y, sin, cos of the nearest corner
     delta = gathered[:2] - grid[:2]  # (2, HW) pixels
     squared = delta[0] * delta[0]
     squared.addcmul_(delta[1], delta[1])
-    inverse = squared.clamp_min_(1e-12).rsqrt()  # 1 / R; at R = 0 the delta is 0, so the vector is (0, 0)
+    distance = squared.sqrt_()
+    inverse = distance.clamp_min(1e-6).reciprocal_()  # at R = 0 the delta is 0, so the vector is (0, 0)
     direction = torch.empty((3, pixels), device=device)
     torch.mul(delta, inverse, out=direction[:2])
-    distance = squared.mul_(inverse)
     torch.log10(distance.add_(1.0), out=direction[2])
     direction = direction.view(3, height, width)
     orientation = gathered[2:4].reshape(2, height, width)

@@ -1,0 +1,158 @@
+"""Ground-truth fields of training.targets against hand-computed values and a per-pixel reference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from training.targets import make_batch_targets, make_targets
+
+
+def _reference_targets(corners, angles, height, width, box=30, hole=5):
+    """Slow, obviously-correct per-pixel implementation of the documented rules."""
+    corners = np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+    direction = np.zeros((3, height, width))
+    orientation = np.zeros((2, height, width))
+    centres = np.floor(corners + 0.5).astype(int)
+
+    def in_window(c, size, x, y):
+        x0, y0 = c[0] - size // 2, c[1] - size // 2
+        return x0 <= x < x0 + size and y0 <= y < y0 + size
+
+    box_pixels = [0] * len(corners)
+    union = np.zeros((height, width), bool)
+    holes = np.zeros((height, width), bool)
+    for y in range(height):
+        for x in range(width):
+            d = [math.hypot(c[0] - x, c[1] - y) for c in corners]
+            k = int(np.argmin(d))
+            r = d[k]
+            if r > 0:
+                direction[0, y, x] = (corners[k, 0] - x) / r
+                direction[1, y, x] = (corners[k, 1] - y) / r
+            direction[2, y, x] = math.log10(r + 1)
+            orientation[:, y, x] = math.sin(angles[k]), math.cos(angles[k])
+            holes[y, x] = any(in_window(c, hole, x, y) for c in centres)
+            union[y, x] = any(in_window(c, box, x, y) for c in centres)
+    for y in range(height):
+        for x in range(width):
+            for i, c in enumerate(centres):
+                if in_window(c, box, x, y) and not holes[y, x]:
+                    box_pixels[i] += 1
+    live = sum(1 for n in box_pixels if n > 0)
+    background = (~union).sum()
+    weight = np.zeros((height, width))
+    for y in range(height):
+        for x in range(width):
+            if holes[y, x]:
+                continue
+            if not union[y, x]:
+                weight[y, x] = 0.5 / background
+            for i, c in enumerate(centres):
+                if in_window(c, box, x, y) and box_pixels[i] > 0:
+                    weight[y, x] += 0.5 / live / box_pixels[i]
+    return direction, orientation, weight, union
+
+
+def test_single_corner_hand_computed_values():
+    t = make_targets(torch.tensor([[10.0, 20.0]]), torch.tensor([0.5]), 40, 50)
+    # pixel x=13, y=24 -> corner is (-3, -4) away, R = 5
+    assert t["direction"][:, 24, 13].tolist() == pytest.approx([-0.6, -0.8, math.log10(6.0)], abs=1e-6)
+    assert t["direction"][:, 20, 10].tolist() == pytest.approx([0.0, 0.0, 0.0], abs=1e-7)
+    assert t["orientation"][:, 0, 0].tolist() == pytest.approx([math.sin(0.5), math.cos(0.5)], abs=1e-6)
+    w = t["direction_weight"][0]
+    # box rows 5..34, cols -5..24 clipped to 0..24: 30 x 25 = 750 pixels, hole 25 -> 725
+    box_weight = 0.5 / 725
+    background_weight = 0.5 / (40 * 50 - 750)
+    assert float(w[10, 3]) == pytest.approx(box_weight, rel=1e-5)
+    assert float(w[2, 3]) == pytest.approx(background_weight, rel=1e-5)  # row 2 is above the box
+    assert float(w[20, 10]) == 0.0 and float(w[22, 12]) == 0.0  # hole is 5x5 around (10, 20)
+    assert float(w[23, 13]) == pytest.approx(box_weight, rel=1e-5)
+    assert float(w.sum()) == pytest.approx(1.0, abs=1e-5)
+    mask = t["orientation_mask"][0]
+    assert int(mask.sum()) == 750 and float(mask[5, 0]) == 1 and float(mask[4, 0]) == 0 and float(mask[5, 25]) == 0
+
+
+@pytest.mark.parametrize("corner", [(0.0, 0.0), (49.0, 39.0), (-0.4, 20.0), (49.4, 0.2), (2.0, 38.0)])
+def test_border_corners_clip_boxes_without_wrap_around(corner):
+    height, width = 40, 50
+    t = make_targets(torch.tensor([corner]), torch.tensor([1.0]), height, width)
+    ref_dir, ref_ori, ref_w, ref_union = _reference_targets([corner], [1.0], height, width)
+    np.testing.assert_allclose(t["direction"].numpy(), ref_dir, atol=1e-5)
+    np.testing.assert_allclose(t["direction_weight"][0].numpy(), ref_w, rtol=1e-4, atol=1e-9)
+    np.testing.assert_array_equal(t["orientation_mask"][0].numpy() > 0, ref_union)
+    # The far side of the image is plain background (no wrapped box).
+    cx, cy = int(math.floor(corner[0] + 0.5)), int(math.floor(corner[1] + 0.5))
+    far_x, far_y = (width - 1 - cx) % width, (height - 1 - cy) % height
+    assert float(t["orientation_mask"][0, far_y, far_x]) == 0.0
+    assert float(t["direction_weight"].sum()) == pytest.approx(1.0, abs=1e-5)
+
+
+def test_corner_at_origin_exact_counts():
+    t = make_targets(torch.tensor([[0.0, 0.0]]), torch.tensor([0.0]), 64, 64)
+    mask = t["orientation_mask"][0]
+    assert int(mask.sum()) == 15 * 15  # rows/cols -15..14 clipped to 0..14
+    w = t["direction_weight"][0]
+    assert float(w[:3, :3].abs().sum()) == 0.0  # hole -2..2 clipped to 0..2
+    assert float(w[5, 5]) == pytest.approx(0.5 / (225 - 9), rel=1e-5)
+    assert float(mask[63, 63]) == 0 and float(mask[0, 63]) == 0 and float(mask[63, 0]) == 0
+
+
+def test_several_corners_match_per_pixel_reference():
+    corners = [(5.3, 7.8), (20.0, 9.0), (31.6, 28.1), (12.0, 30.0)]
+    angles = [0.1, -2.0, 3.0, 1.2]
+    t = make_targets(torch.tensor(corners), torch.tensor(angles), 36, 40)
+    ref_dir, ref_ori, ref_w, ref_union = _reference_targets(corners, angles, 36, 40)
+    np.testing.assert_allclose(t["direction"].numpy(), ref_dir, atol=1e-5)
+    np.testing.assert_allclose(t["orientation"].numpy(), ref_ori, atol=1e-6)
+    np.testing.assert_allclose(t["direction_weight"][0].numpy(), ref_w, rtol=1e-4, atol=1e-9)
+    np.testing.assert_array_equal(t["orientation_mask"][0].numpy() > 0, ref_union)
+
+
+def test_overlapping_boxes_add_their_shares_and_total_is_one():
+    corners = torch.tensor([[30.0, 30.0], [40.0, 30.0]])  # boxes overlap on columns 25..44
+    t = make_targets(corners, torch.tensor([0.0, 1.0]), 80, 80)
+    w = t["direction_weight"][0]
+    ref_dir, _, ref_w, _ = _reference_targets(corners.tolist(), [0.0, 1.0], 80, 80)
+    np.testing.assert_allclose(w.numpy(), ref_w, rtol=1e-4, atol=1e-9)
+    per_box = 0.25 / (900 - 50)  # each hole lies inside the other box too: 900 - 25 - 25 pixels free
+    assert float(w[20, 35]) == pytest.approx(2 * per_box, rel=1e-5)  # in both boxes
+    assert float(w[20, 16]) == pytest.approx(per_box, rel=1e-5)  # only in the first
+    assert float(w.sum()) == pytest.approx(1.0, abs=1e-5)
+
+
+def test_ties_go_to_the_lower_corner_index():
+    t = make_targets(torch.tensor([[10.0, 10.0], [20.0, 10.0]]), torch.tensor([0.3, -0.3]), 21, 31)
+    # x = 15 is exactly between both corners
+    assert t["direction"][0, 10, 15].item() == pytest.approx(-1.0)
+    assert t["orientation"][0, 10, 15].item() == pytest.approx(math.sin(0.3), abs=1e-6)
+
+
+def test_image_without_corners():
+    t = make_targets(torch.zeros((0, 2)), torch.zeros(0), 30, 20)
+    assert t["direction"].shape == (3, 30, 20)
+    assert float(t["direction"][:2].abs().sum()) == 0.0
+    assert float(t["direction"][2, 0, 0]) == pytest.approx(math.log10(math.hypot(30, 20) + 1))
+    assert float(t["orientation_mask"].sum()) == 0.0
+    assert torch.allclose(t["direction_weight"], torch.full((1, 30, 20), 1 / 600))
+
+
+def test_boxes_covering_the_whole_image_take_all_weight():
+    t = make_targets(torch.tensor([[10.0, 10.0]]), torch.tensor([0.0]), 20, 20)
+    assert float(t["direction_weight"].sum()) == pytest.approx(1.0, abs=1e-5)
+    assert float(t["direction_weight"][0, 0, 0]) == pytest.approx(1.0 / (400 - 25), rel=1e-5)
+
+
+def test_batch_variant_and_bad_input():
+    batch = make_batch_targets([torch.tensor([[3.0, 4.0]]), torch.zeros((0, 2))],
+                               [torch.tensor([0.0]), torch.zeros(0)], 16, 24)
+    assert {k: tuple(v.shape) for k, v in batch.items()} == {
+        "direction": (2, 3, 16, 24), "orientation": (2, 2, 16, 24),
+        "direction_weight": (2, 1, 16, 24), "orientation_mask": (2, 1, 16, 24)}
+    with pytest.raises(ValueError, match="corners_xy"):
+        make_targets(torch.zeros((2, 3)), torch.zeros(2), 8, 8)
+    with pytest.raises(ValueError, match="angles"):
+        make_targets(torch.zeros((2, 2)), torch.zeros(3), 8, 8)
