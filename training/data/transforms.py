@@ -106,7 +106,7 @@ def to_input_tensor(rgb: np.ndarray | torch.Tensor, depth: np.ndarray | None) ->
     ImageNet mean/std normalisation happens inside DenseRegNet (so ONNX exports and every
     caller agree on it)."""
     if isinstance(rgb, np.ndarray):
-        image = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).float().div_(255.0)
+        image = torch.from_numpy(np.array(rgb, dtype=np.uint8)).permute(2, 0, 1).float().div_(255.0)
     else:
         image = rgb.float()
     if depth is None:

@@ -1,0 +1,50 @@
+"""Helpers shared by the training-pipeline tests: tiny configs, trainers and checkpoints.
+
+Everything runs through the same code paths as the paper-scale configs, only smaller:
+timm's test ConvNeXt (conf/model/tiny.yaml), tiny images, CPU."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from training.data import PaperAugmentation, TowelDataset
+from training.localization import build_localizer
+from training.losses import CeDiRNetLoss
+from training.train import Trainer
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+
+
+def tiny_model_config(**changes) -> dict:
+    return {**OmegaConf.to_container(OmegaConf.load(CONF / "model" / "tiny.yaml")), **changes}
+
+
+def compose_config(config_name: str, overrides: list[str]):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(config_name=config_name, overrides=overrides)
+
+
+def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 2, batch_size: int = 4,
+                 max_steps: int | None = None, augment: bool = True, val_root: Path | None = None,
+                 model_config: dict | None = None, lr: float = 1e-3, channels: str = "rgbd", **kwargs) -> Trainer:
+    """A Trainer on a tiny model, seeded so two calls build identical runs."""
+    config = model_config or tiny_model_config()
+    torch.manual_seed(0)
+    train_set = TowelDataset(train_root, size=size, channels=channels, seed=0,
+                             augmentation=PaperAugmentation() if augment else None)
+    val_set = TowelDataset(val_root, size=size, channels=channels) if val_root else None
+    defaults = {"device": "cpu", "eval_size": None, "progress": False, "tensorboard": False, "peak_threshold": 0.3,
+                "checkpoint_every_steps": 0}
+    return Trainer(model=instantiate(config), loss=CeDiRNetLoss(predict_angle=config["predict_angle"]),
+                   model_config=config, train_set=train_set, val_set=val_set,
+                   make_optimizer=lambda params: torch.optim.Adam(params, lr=lr),
+                   make_scheduler=lambda optimizer, total_iters: torch.optim.lr_scheduler.PolynomialLR(
+                       optimizer, total_iters=total_iters, power=0.9),
+                   run_dir=run_dir, localizer=build_localizer(kind="voting"), epochs=epochs, batch_size=batch_size,
+                   max_steps=max_steps, **{**defaults, **kwargs})

@@ -1,0 +1,136 @@
+"""The training CLI's configs and the trainer: every experiment composes and instantiates,
+typos are named, the uncertainty weights are optimised, a tiny model overfits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from hydra.errors import ConfigCompositionException, InstantiationException
+from hydra.utils import instantiate
+from pipeline_helpers import EXPERIMENTS, compose_config, make_trainer, tiny_model_config
+
+from dataset_contract import open_dataset
+from evaluation import evaluate_predictions
+from training.data.shapes import write_shapes_dataset
+from training.inference import GraspPointDetector
+from training.train import run
+
+
+@pytest.fixture
+def shapes_root(tmp_path):
+    return write_shapes_dataset(tmp_path / "shapes", count=8, size=48)
+
+
+def test_the_experiment_list_is_complete():
+    assert set(EXPERIMENTS) >= {"pretrain_synthetic", "finetune_vicos", "no_uncertainty", "shared_head", "no_angle",
+                                "rgb_only", "no_pretrain", "cpu_demo"}
+
+
+def test_paper_recipe_defaults():
+    cfg = compose_config("train", ["experiment=pretrain_synthetic"])
+    assert cfg.model.encoder == "convnext_base" and cfg.data.size == 512 and cfg.data.channels == "rgbd"
+    assert cfg.trainer.epochs == 10 and cfg.trainer.batch_size == 4
+    assert cfg.optim.optimizer.lr == pytest.approx(1e-4) and cfg.optim.scheduler.power == pytest.approx(0.9)
+    fine = compose_config("train", ["experiment=finetune_vicos"])
+    assert fine.data.size == 768 and fine.trainer.init_from == "runs/pretrain_synthetic/last.pt"
+    assert compose_config("train", ["experiment=no_pretrain"]).trainer.init_from is None
+    assert compose_config("train", ["experiment=shared_head"]).model.separate_heads is False
+    assert compose_config("train", ["experiment=no_angle"]).loss.predict_angle is False
+    assert compose_config("train", ["experiment=no_uncertainty"]).loss.uncertainty_weighting is False
+    rgb = compose_config("train", ["experiment=rgb_only"])
+    assert rgb.model.in_channels == 3 and rgb.data.channels == "rgb"
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_instantiates(experiment, shapes_root, vicos_tree):
+    cfg = compose_config("train", [f"experiment={experiment}", "model=tiny", f"synthetic_root={shapes_root}",
+                                   f"dataset_root={vicos_tree.root}"])
+    model = instantiate(cfg.model)
+    loss = instantiate(cfg.loss)
+    train_set = instantiate(cfg.data.train)
+    assert train_set.in_channels == cfg.model.in_channels
+    if cfg.data.get("val") is not None:
+        assert len(instantiate(cfg.data.val)) > 0
+    optimizer = instantiate(cfg.optim.optimizer, _partial_=True)(params=list(model.parameters()) +
+                                                                 list(loss.parameters()))
+    instantiate(cfg.optim.scheduler, _partial_=True)(optimizer=optimizer, total_iters=10)
+    assert instantiate(cfg.localizer) is not None
+    outputs = model(train_set[0]["image"][None])
+    assert ("orientation" in outputs) == cfg.model.predict_angle
+
+
+def test_config_typos_are_named(shapes_root):
+    with pytest.raises(ConfigCompositionException, match="epochss"):
+        compose_config("train", ["trainer.epochss=3"])
+    with pytest.raises(ConfigCompositionException, match="pretrain_synthetik"):
+        compose_config("train", ["experiment=pretrain_synthetik"])
+    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "+data.train.sizee=32"])
+    with pytest.raises(InstantiationException, match="sizee"):
+        instantiate(cfg.data.train)
+    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "trainer.resume=maybe"])
+    with pytest.raises(ValueError, match="resume"):
+        run(cfg)
+
+
+def test_channel_mismatch_is_explained(tmp_path, shapes_root):
+    with pytest.raises(ValueError, match="in_channels"):
+        make_trainer(tmp_path / "run", shapes_root, channels="rgb")
+
+
+def test_cli_run_trains_validates_and_logs(tmp_path, shapes_root):
+    cfg = compose_config("train", [
+        "model=tiny", f"synthetic_root={shapes_root}", f"run_dir={tmp_path / 'run'}", "data.size=32",
+        "trainer.epochs=1", "trainer.num_workers=0", "trainer.eval_size=null", "trainer.image_log_every_steps=1",
+        "trainer.log_every_steps=1", "trainer.progress=false", "localizer=voting",
+        f"+data.val={{_target_:training.data.TowelDataset,root:'{shapes_root}',size:32,channels:rgbd}}"])
+    metrics = run(cfg)
+    assert 0.0 <= metrics["val/f1@20px"] <= 1.0
+    assert (tmp_path / "run" / "last.pt").is_file() and (tmp_path / "run" / "best.pt").is_file()
+    events = list((tmp_path / "run" / "tensorboard").glob("events.*"))
+    assert events and events[0].stat().st_size > 0
+    state = torch.load(tmp_path / "run" / "last.pt", weights_only=True)
+    assert state["finished"] and state["step"] == 2 and state["config"]["trainer"]["epochs"] == 1
+
+
+def test_uncertainty_weights_are_in_the_optimizer_and_move(tmp_path, shapes_root):
+    trainer = make_trainer(tmp_path / "run", shapes_root)
+    loss_params = list(trainer.module.loss.parameters())
+    assert len(loss_params) == 2
+    optimised = {id(p) for group in trainer.optimizer.param_groups for p in group["params"]}
+    assert all(id(p) in optimised for p in loss_params)
+    before = [p.detach().clone() for p in loss_params]
+    trainer.train_step(next(iter(trainer.loader)))
+    assert all(not torch.equal(a, p.detach()) for a, p in zip(before, loss_params))
+
+
+def test_time_budget_stops_and_resumes(tmp_path, shapes_root):
+    trainer = make_trainer(tmp_path / "run", shapes_root, epochs=50, max_minutes=1e-6)
+    trainer.fit()
+    assert trainer.step == 1 and not trainer.finished
+    again = make_trainer(tmp_path / "run", shapes_root, epochs=50, max_minutes=1e-6)
+    assert again.step == 1
+    again.fit()
+    assert again.step == 2
+
+
+@pytest.mark.slow
+def test_tiny_model_overfits_and_detects_at_the_original_scale(tmp_path):
+    """A few samples at 96x96, trained at 64x64: F1 >= 0.95 at 5 px on them, both through
+    the validation path and through GraspPointDetector on the original-size images."""
+    root = write_shapes_dataset(tmp_path / "four", count=4, size=96, seed=1)
+    trainer = make_trainer(tmp_path / "run", root, size=64, epochs=70, augment=False, val_root=root, lr=2e-3,
+                           validate_every_epochs=70, model_config=tiny_model_config())
+    metrics = trainer.fit()
+    assert metrics["val/f1@5px"] >= 0.95, metrics
+    detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", localizer="voting", threshold=0.3)
+    samples = list(open_dataset(root))
+    predictions = {s.key: detector.predict(s.load_rgb(), s.load_depth_mm()).to_prediction() for s in samples}
+    results = evaluate_predictions(samples, predictions, eval_size=None, breakdown_tags=())
+    assert results["metrics"]["f1@5px"] >= 0.95, results["metrics"]
+    assert results["metrics"]["orient_error_deg@5px"] < 15
+    assert all(p.image_size == (96, 96) for p in predictions.values())
+    assert math.isfinite(results["metrics"]["loc_error_px@5px"])
+    assert np.all([(p.points >= 0).all() and (p.points < 96).all() for p in predictions.values()])
