@@ -137,10 +137,11 @@ def _blurred_box(box: int, sigma: float) -> torch.Tensor:
 
 def centre_heatmap(centres: torch.Tensor, height: int, width: int, box: int = 5, sigma: float = 2.0) -> torch.Tensor:
     """(K, 2) x, y -> (1, H, W): a box x box block of ones at each rounded centre, blurred with
-    ``sigma`` (zero padding), scaled so a lone centre peaks at 1.
+    ``sigma``, scaled so a lone centre peaks at 1.
 
     Blurring is linear, so pasting one pre-blurred patch per centre (summed where patches
-    meet, clipped at the border) equals blurring the whole impulse image.
+    meet, cropped at the border) equals blurring the boxes on a canvas larger than the image
+    and cropping: a centre on the border keeps its full blob and still peaks at 1.
     """
     patch = _blurred_box(box, sigma)
     half = patch.shape[0] // 2

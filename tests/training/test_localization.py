@@ -1,0 +1,93 @@
+"""Peaks, angle read-out and the training-free voting localizer."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from training.localization import VotingLocalizer, build_localizer, detect_peaks, peak_map, read_angles
+from training.targets import make_targets
+
+
+def _blob(heatmap, x, y, value, sigma=1.5):
+    ys, xs = torch.meshgrid(torch.arange(heatmap.shape[-2], dtype=torch.float32),
+                            torch.arange(heatmap.shape[-1], dtype=torch.float32), indexing="ij")
+    heatmap[0, 0] += value * torch.exp(-((xs - x) ** 2 + (ys - y) ** 2) / (2 * sigma**2))
+
+
+def test_peaks_on_a_hand_made_heatmap():
+    heatmap = torch.zeros(1, 1, 60, 80)
+    _blob(heatmap, 20, 30, 1.0)
+    _blob(heatmap, 50, 10, 0.6)
+    _blob(heatmap, 55, 12, 0.3)  # within the 11x11 window of the stronger blob: suppressed
+    _blob(heatmap, 70, 45, 0.1)  # below threshold
+    _blob(heatmap, 2, 50, 1.0)  # inside the 5 px border
+    heatmap[0, 0, 5, 60] = -5.0  # negative values are clipped by the ReLU
+    (points, scores), = detect_peaks(heatmap, threshold=0.2)
+    assert points.tolist() == [[20.0, 30.0], [50.0, 10.0]]
+    assert scores[0] > scores[1] > 0.2
+    (points, _), = detect_peaks(heatmap, threshold=0.2, border=0)
+    assert [2.0, 50.0] in points.tolist()
+
+
+def test_plateau_gives_one_peak_and_batch_items_are_independent():
+    heatmap = torch.zeros(2, 1, 40, 40)
+    heatmap[0, 0, 18:21, 18:22] = 1.0  # flat top, even width: blur leaves a 2-pixel plateau
+    results = detect_peaks(heatmap, threshold=0.1, blur_sigma=0.0)
+    assert len(results) == 2
+    assert results[0][0].shape == (1, 2)
+    assert results[1][0].shape == (0, 2) and results[1][1].shape == (0,)
+
+
+class _PeakMap(torch.nn.Module):
+    def forward(self, heatmap):
+        return peak_map(heatmap)
+
+
+def test_peak_map_is_exportable():
+    heatmap = torch.rand(1, 1, 32, 48)
+    exported = torch.export.export(_PeakMap(), (heatmap,), strict=False)
+    for a, b in zip(exported.module()(heatmap), peak_map(heatmap)):
+        assert torch.equal(a, b)
+
+
+def test_read_angles_at_points():
+    theta = torch.tensor([0.3, -2.5])
+    orientation = torch.zeros(1, 2, 20, 30)
+    orientation[0, 0, 4, 7], orientation[0, 1, 4, 7] = math.sin(theta[0]), math.cos(theta[0])
+    orientation[0, 0, 15, 29], orientation[0, 1, 15, 29] = math.sin(theta[1]), math.cos(theta[1])
+    angles = read_angles(orientation, [torch.tensor([[7.2, 3.6], [31.0, 15.0]])])  # rounded; clamped
+    torch.testing.assert_close(angles[0], theta)
+    assert read_angles(orientation, [torch.zeros((0, 2))])[0].shape == (0,)
+    with pytest.raises(ValueError, match="point sets"):
+        read_angles(orientation, [])
+
+
+def test_voting_finds_corners_of_an_exact_field():
+    corners = torch.tensor([[20.0, 25.0], [70.0, 40.0], [45.0, 70.0]])
+    targets = make_targets(corners, torch.zeros(3), 96, 100)
+    localizer = build_localizer("voting")
+    heatmap = localizer(targets["direction"][None])
+    assert heatmap.shape == (1, 1, 96, 100)
+    (points, scores), = detect_peaks(heatmap, threshold=0.5)
+    assert sorted(points.tolist()) == sorted(corners.tolist())
+    assert float(scores.min()) > 0.9
+    assert all(not p.requires_grad for p in localizer.buffers())
+
+
+def test_voting_ignores_uniform_flow():
+    field = torch.zeros(1, 2, 64, 64)
+    field[:, 0] = 1.0  # everything points right: no sink anywhere inside
+    heatmap = VotingLocalizer(radius=8)(field)
+    assert float(heatmap[..., 12:-12, 12:-12].abs().max()) < 1e-5
+
+
+def test_build_localizer_errors():
+    with pytest.raises(ValueError, match="localizer.kind='hough'"):
+        build_localizer("hough")
+    with pytest.raises(ValueError, match="no checkpoint"):
+        build_localizer("voting", checkpoint="x.pt")
+    with pytest.raises(FileNotFoundError, match="make train-locnet"):
+        build_localizer("locnet", checkpoint="/nonexistent/locnet.pt")

@@ -1,0 +1,96 @@
+"""LocNet: architecture size, synthetic fields, the shipped checkpoint and the training entry point."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from training.localization import DEFAULT_LOCNET_CHECKPOINT, LocNet, build_localizer, load_locnet
+from training.localization.peaks import blur
+from training.locnet_data import FieldSpec, centre_heatmap, make_field_sample, make_training_batch
+from training.locnet_train import evaluate_heatmaps, localize_fields, run
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+
+
+def test_architecture_has_about_0_2m_parameters_and_any_size_works():
+    model = LocNet()
+    assert 180_000 <= sum(p.numel() for p in model.parameters()) <= 220_000
+    assert model(torch.rand(1, 2, 50, 70)).shape == (1, 1, 50, 70)
+    assert model(torch.rand(1, 3, 64, 64)).shape == (1, 1, 64, 64)  # log-distance channel ignored
+    with pytest.raises(ValueError, match="direction field"):
+        model(torch.rand(1, 1, 64, 64))
+    assert LocNet(**model.config()).config() == model.config()
+
+
+def test_field_samples_are_a_pure_function_of_seed_and_index():
+    spec = FieldSpec(height=128, width=128, min_objects=3, max_objects=6)
+    a, b, c = make_field_sample(3, 7, spec), make_field_sample(3, 7, spec), make_field_sample(3, 8, spec)
+    assert torch.equal(a.field, b.field) and torch.equal(a.centres, b.centres)
+    assert not torch.equal(a.field, c.field)
+    assert 3 <= a.centres.shape[0] <= 6 and a.field.shape == (2, 128, 128)
+    fields, targets = make_training_batch(3, 0, 2, 64, spec)
+    assert fields.shape == (8, 2, 64, 64) and targets.shape == (8, 1, 64, 64)
+
+
+def test_centre_heatmap_equals_blurred_boxes():
+    centres = torch.tensor([[10.0, 12.0], [30.2, 2.4], [0.0, 39.0]])  # two near the border
+    heatmap = centre_heatmap(centres, 40, 50)
+    pad = 10  # blur on a canvas larger than the image, then crop: border blobs keep their shape
+    boxes = torch.zeros(1, 1, 40 + 2 * pad, 50 + 2 * pad)
+    for x, y in [(10, 12), (30, 2), (0, 39)]:
+        boxes[0, 0, pad + y - 2:pad + y + 3, pad + x - 2:pad + x + 3] = 1.0
+    lone = torch.zeros(1, 1, 21, 21)
+    lone[0, 0, 8:13, 8:13] = 1.0
+    expected = (blur(boxes, 2.0) / blur(lone, 2.0).max())[0, :, pad:-pad, pad:-pad]
+    torch.testing.assert_close(heatmap, expected, atol=1e-6, rtol=1e-5)
+    assert float(heatmap[0, 39, 0]) == pytest.approx(1.0)
+    assert float(heatmap[0, 12, 10]) == pytest.approx(1.0)
+
+
+@pytest.mark.skipif(not DEFAULT_LOCNET_CHECKPOINT.is_file(), reason="assets/locnet_v1.pt not trained yet")
+def test_shipped_checkpoint_localizes_rectangle_centres_on_a_fresh_field():
+    payload = torch.load(DEFAULT_LOCNET_CHECKPOINT, weights_only=True)
+    assert DEFAULT_LOCNET_CHECKPOINT.stat().st_size < 2_000_000
+    localizer = build_localizer("locnet")
+    assert not any(p.requires_grad for p in localizer.parameters()) and not localizer.training
+    samples = [make_field_sample(424242, i, FieldSpec(height=256, width=256, min_objects=3, max_objects=12))
+               for i in range(3)]
+    metrics = evaluate_heatmaps(localize_fields(localizer, samples), samples, payload["metrics"]["threshold"])
+    assert metrics["f1"] >= 0.8, metrics
+
+
+def test_corrupt_checkpoint_names_the_file(tmp_path):
+    bad = tmp_path / "locnet.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="locnet.pt"):
+        load_locnet(bad)
+    torch.save({"format": "something else"}, bad)
+    with pytest.raises(ValueError, match="not a LocNet checkpoint"):
+        load_locnet(bad)
+
+
+@pytest.mark.slow
+def test_training_entry_point_writes_a_loadable_checkpoint(tmp_path):
+    out = tmp_path / "locnet.pt"
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="locnet", overrides=[
+            f"out={out}", "max_steps=3", "max_minutes=1", "fields_per_step=1", "crop=64", "num_workers=0",
+            "eval_fields=2", "checkpoint_every=2", "fields.height=64", "fields.width=64", "fields.min_objects=2",
+            "fields.max_objects=4"])
+    card = run(cfg)
+    assert card["steps"] == 3
+    model = load_locnet(out)
+    assert isinstance(model, LocNet)
+    payload = torch.load(out, weights_only=True)
+    assert set(payload) >= {"state_dict", "config", "metrics", "format"}
+    assert out.with_suffix(".json").is_file()
+    assert not out.with_name(out.name + ".resume.pt").exists()
+
+
+def test_config_typo_is_a_clear_error():
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"), pytest.raises(Exception, match="max_minuts"):
+        compose(config_name="locnet", overrides=["max_minuts=3"])
