@@ -128,16 +128,13 @@ def build_sampler(sampler_config: dict[str, Any]) -> Any:
     return hydra.utils.instantiate(sampler_config)
 
 
-def _results(sampler_config: dict[str, Any], root: Path, todo: Sequence[int], seed: int, max_attempts: int,
-             workers: int) -> Iterator[SampleResult]:
-    """Yield results as samples finish: in-process for one worker, else a spawn pool."""
+def _results(sampler: Any, sampler_config: dict[str, Any], root: Path, todo: Sequence[int], seed: int,
+             max_attempts: int, workers: int) -> Iterator[SampleResult]:
+    """Yield results as samples finish: in-process with ``sampler`` for one worker, else a
+    spawn pool whose workers build their own from ``sampler_config``."""
     if workers <= 1:
-        sampler = build_sampler(sampler_config)
-        try:
-            for index in todo:
-                yield produce_sample(sampler, root, index, seed, max_attempts)
-        finally:
-            sampler.close()
+        for index in todo:
+            yield produce_sample(sampler, root, index, seed, max_attempts)
         return
     tasks = [(sampler_config, str(root), index, seed, max_attempts) for index in todo]
     # spawn: a fork would copy GL/EGL state and MuJoCo threads, which is unsafe.
@@ -163,7 +160,6 @@ def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int,
     counts, rejection statistics and tags are added from the files on disk.
     """
     root = Path(out).expanduser().resolve()
-    root.mkdir(parents=True, exist_ok=True)
     if max_attempts < 1:
         raise ValueError(f"max_attempts={max_attempts} must be >= 1")
     sample_config = {"seed": seed, "sampler": sampler_config}
@@ -178,14 +174,20 @@ def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int,
     if removed:
         log.info("removed %d partial/temporary files of interrupted samples", removed)
     todo = [i for i in indices if not is_done(root, i)]
+    # Build a sampler before writing anything: a bad config fails here, naming its key.
+    sampler = build_sampler(sampler_config) if todo else None
+    if sampler is not None and workers > 1:
+        sampler.close()  # the workers build their own
+        sampler = None
     stats = RunStats(shard=shard, num_shards=num_shards, workers=workers, planned=len(indices),
                      skipped=len(indices) - len(todo))
-    refresh_index(root, base)  # writes the manifest at once, so check_compatible guards later runs
     bar = ProgressBar(total=len(todo), enabled=progress, description=f"simgen {shard}/{num_shards}")
     status = "interrupted"
-    last_refresh = time.monotonic()
     try:
-        with contextlib.closing(_results(sampler_config, root, todo, seed, max_attempts, workers)) as results:
+        refresh_index(root, base)  # writes the manifest at once, so check_compatible guards later runs
+        last_refresh = time.monotonic()
+        with contextlib.closing(_results(sampler, sampler_config, root, todo, seed,
+                                                max_attempts, workers)) as results:
             for result in results:
                 stats.add(result)
                 bar.update(stats)
@@ -195,6 +197,8 @@ def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int,
         status = "complete"
     finally:
         bar.close()
+        if sampler is not None:
+            sampler.close()
         summary = stats.summary(status)
         append_shard_summary(root, summary)
         total = refresh_index(root, base)

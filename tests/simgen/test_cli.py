@@ -19,6 +19,10 @@ from simgen.runner import run
 
 REPO = Path(__file__).resolve().parents[2]
 CONF_DIR = REPO / "conf"
+#: Tiny and fast (96x96, the towel dropped flat, clutter on), through the same code paths
+#: as the paper-scale config; fx scaled with the width keeps the 45 degree field of view.
+TINY = ["camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88", "textures.resolution=64",
+        "render.shadow_size=256", "render.multisamples=0", "crumple=flat", "max_attempts=3", "progress=false"]
 
 
 def _env() -> dict[str, str]:
@@ -47,10 +51,11 @@ def test_typo_at_the_command_line_is_a_clear_error(tmp_path):
 def test_typo_added_to_a_group_is_named_when_the_sampler_is_built(tmp_path):
     # '+' gets past Hydra's struct check, as a typo inside a group's YAML file would.
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("generate", overrides=["preset=test", "progress=false", "n=1", f"out={tmp_path / 'ds'}",
+        cfg = compose("generate", overrides=[*TINY, "n=1", f"out={tmp_path / 'ds'}",
                                              "+towel.sizee=3"])
     with pytest.raises(Exception, match=r"towel\.sizee"):
         run(cfg)
+    assert not (tmp_path / "ds").exists()  # failed before writing anything
 
 
 @pytest.mark.slow
@@ -59,7 +64,7 @@ def test_submitit_local_multirun_then_finalize_and_card(tmp_path):
     out = tmp_path / "ds"
     sweep = subprocess.run(
         [sys.executable, "-m", "simgen", "-m", "hydra/launcher=submitit_local", "shard=range(0,2)", "num_shards=2",
-         "n=2", "preset=test", "progress=false", f"out={out}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+         "n=2", *TINY, f"out={out}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
          "hydra.launcher.timeout_min=5"],
         cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     assert sweep.returncode == 0, sweep.stdout[-2000:] + sweep.stderr[-3000:]

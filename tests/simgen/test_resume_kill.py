@@ -17,13 +17,17 @@ from dataset_contract.validation import errors, validate_dataset
 
 REPO = Path(__file__).resolve().parents[2]
 N = 6
+#: Tiny and fast (96x96, the towel dropped flat, clutter on), through the same code paths
+#: as the paper-scale config; fx scaled with the width keeps the 45 degree field of view.
+TINY = ["camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88", "textures.resolution=64",
+        "render.shadow_size=256", "render.multisamples=0", "crumple=flat", "max_attempts=3", "progress=false",
+        "index_every_s=0"]
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
 
 def simgen_command(out: Path, hydra_dir: Path) -> list[str]:
-    return [sys.executable, "-m", "simgen", "preset=test", f"n={N}", f"out={out}", "workers=2",
-            "index_every_s=0", "progress=false", f"hydra.run.dir={hydra_dir}"]
+    return [sys.executable, "-m", "simgen", *TINY, f"n={N}", f"out={out}", "workers=2", f"hydra.run.dir={hydra_dir}"]
 
 
 def test_sigkill_then_rerun_gives_a_complete_consistent_dataset(tmp_path):
