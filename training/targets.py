@@ -129,13 +129,21 @@ def _direction_weight(corners_xy: torch.Tensor, height: int, width: int, box_siz
     boxes = [_clipped_window(cx, cy, box_size, height, width) for cx, cy in centres]
     holes = [_clipped_window(cx, cy, hole_size, height, width) for cx, cy in centres]
     box_union = torch.zeros((height, width), device=device)
-    in_hole = torch.zeros((height, width), dtype=torch.bool, device=device)
+    union_pixels = 0
     for rows, cols in boxes:
-        box_union[rows, cols] = 1.0
-    for rows, cols in holes:
-        in_hole[rows, cols] = True
-    box_pixels = [int((~in_hole[rows, cols]).sum()) for rows, cols in boxes]  # outside every hole
-    background_pixels = height * width - int(box_union.sum())
+        window = box_union[rows, cols]
+        union_pixels += int(window.numel() - window.sum())  # pixels not covered by an earlier box
+        window.fill_(1.0)
+    box_pixels = []  # per box: its pixels outside every hole, counted on a box-sized canvas
+    for rows, cols in boxes:
+        free = torch.ones((rows.stop - rows.start, cols.stop - cols.start), dtype=torch.bool, device=device)
+        for hole_rows, hole_cols in holes:
+            top, bottom = max(hole_rows.start, rows.start), min(hole_rows.stop, rows.stop)
+            left, right = max(hole_cols.start, cols.start), min(hole_cols.stop, cols.stop)
+            if top < bottom and left < right:
+                free[top - rows.start:bottom - rows.start, left - cols.start:right - cols.start] = False
+        box_pixels.append(int(free.sum()))
+    background_pixels = height * width - union_pixels
     box_count = sum(1 for n in box_pixels if n > 0)
     box_share = 0.5 if background_pixels > 0 else 1.0
     background_share = 1.0 - box_share if box_count > 0 else 1.0
