@@ -92,8 +92,9 @@ def add_ellipsoid_grid(spec: mujoco.MjSpec, p: TowelParams, material: str, solre
                                damping=p.damping)
             body.add_geom(name=f"{name}_g", type=mujoco.mjtGeom.mjGEOM_ELLIPSOID,
                           size=[0.55 * sx, 0.55 * sy, p.element_thickness_m], mass=m_el,
-                          friction=[p.friction, 0.005, 0.0001], solref=list(solref), solimp=list(solimp),
-                          rgba=[1, 1, 1, 0], group=3, contype=1, conaffinity=1)
+                          friction=[p.friction, 0.005, 0.0001], solref=list(solref),
+                          solimp=list(solimp) + [0.5, 2.0], rgba=[1, 1, 1, 1],
+                          group=3, contype=1, conaffinity=1)  # group 3: not drawn, but hit by rays
             names[ix, iy] = name
     for ix in range(nx):
         for iy in range(ny):
@@ -102,9 +103,11 @@ def add_ellipsoid_grid(spec: mujoco.MjSpec, p: TowelParams, material: str, solre
                 if not (0 <= jx < nx and 0 <= jy < ny):
                     continue
                 rest = float(np.hypot(dx * sx, dy * sy))
+                # neighbouring elements overlap by design; only non-neighbours collide (folds)
+                spec.add_exclude(bodyname1=names[ix, iy], bodyname2=names[jx, jy])
                 t = spec.add_tendon(name=f"t_{ix}_{iy}_{jx}_{jy}", stiffness=p.tendon_stiffness,
                                     damping=p.tendon_damping, springlength=[rest, rest], limited=True,
-                                    range=[0.0, 1.05 * rest])
+                                    range=[0.0, 1.05 * rest], group=3)  # group 3: not drawn
                 t.wrap_site(_site(spec, names[ix, iy]))
                 t.wrap_site(_site(spec, names[jx, jy]))
     skin = spec.add_skin(name=f"{TOWEL_NAME}_skin", material=material, inflate=p.element_thickness_m * 0.5)

@@ -41,9 +41,12 @@ class TowelConfig:
     radius_m: float = 0.003                       # collision radius of the cloth surface
     selfcollide: str = "auto"
     air_damping_per_s: float = 2.0                # vertex velocity damping rate (air drag), 1/s
+    # per-model solver needs: the ellipsoid grid's 0.3 g elements on limited tendons need a 2 ms step
+    timestep_s: float | None = None               # overrides crumple.physics.timestep_s when set
+    contact_solref: tuple[float, float] | None = None  # overrides crumple.physics.contact_solref when set
     element_thickness_m: float = 0.004            # ellipsoid_grid: half-height of each ellipsoid element
-    tendon_stiffness: float = 200.0               # ellipsoid_grid: N/m of the neighbour springs
-    tendon_damping: float = 0.5
+    tendon_stiffness: float = 5.0                 # ellipsoid_grid: N/m of the neighbour springs (limits do the rest)
+    tendon_damping: float = 0.002
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,7 @@ class PhysicsConfig:
     """Solver settings; chosen for speed with stable cloth contact (see docs/simgen.md)."""
 
     timestep_s: float = 0.004
-    solver: str = "CG"                            # CG | Newton | PGS
+    solver: str = "CG"                            # CG | Newton (PGS is not supported with flex)
     iterations: int = 30
     tolerance: float = 1e-6
     cone: str = "elliptic"                        # elliptic + impratio stops friction creep
@@ -173,7 +176,7 @@ class RenderConfig:
     effects: EffectsConfig = field(default_factory=EffectsConfig)
     depth_noise: str = "none"                     # none | kinect_v2
     min_towel_pixels: int = 400                   # fewer visible towel pixels -> no_towel_in_view
-    visibility_depth_tolerance_m: float = 0.008   # corner vs rendered depth (corner lies on the outline)
+    visibility_depth_tolerance_m: float = 0.005   # corner vs rendered depth; see simgen/labels.py
     visibility_pixel_radius: int = 2
 
 

@@ -2,13 +2,17 @@
 
 Visibility rule (all three must hold for a corner to be labelled visible):
 1. In frame: the projected corner lies inside the image and in front of the camera.
-2. Ray test: a ray from the camera centre towards the corner vertex meets nothing (towel
-   via mujoco.mj_rayFlex, table/clutter via mujoco.mj_ray) closer than the corner minus
-   ``depth_tolerance`` (a corner vertex sits inside the cloth's rendered thickness, so an
-   exact test would fail on the corner itself).
+2. Ray test: a ray from the camera centre towards the corner vertex meets nothing closer
+   than the corner minus ``ray_tolerance``: the towel's mid-surface triangles via
+   mujoco.mj_rayFlex (faces only, so the corner's own surface is hit exactly at the
+   corner), table and clutter (and the ellipsoid elements) via mujoco.mj_ray. The
+   tolerance (cloth radius, 3 mm) is below the 2-radius gap of two stacked layers, so a
+   corner under a single fold layer is caught.
 3. Depth test: within ``pixel_radius`` pixels of the projected corner at least one
-   rendered depth is not in front of the corner by more than ``depth_tolerance``; the
-   corner lies on the towel's outline, so the nearest pixel may show the table behind it.
+   rendered depth is not in front of the corner by more than ``depth_tolerance``. The
+   renderer draws the cloth surface inflated by its radius (3 mm towards the camera), so
+   the tolerance (5 mm) lies between the corner's own surface (-3 mm) and a layer lying
+   on top of it (-9 mm); the window matters because a corner sits on the outline.
 A hidden corner's reason is ``out_of_frame``, else whatever blocks it: the towel itself
 (``self_occluded``) or a clutter object (``occluded_by_clutter``), taken from the first
 ray hit, or from the instance mask at the corner when only the depth test failed.
@@ -84,8 +88,16 @@ def corner_angle(corner_px: np.ndarray, edge_a_px: np.ndarray, edge_b_px: np.nda
 
 
 def label_corners(scene: Scene, intr: Intrinsics, pose: CameraPose, depth_m: np.ndarray,
-                  instance: np.ndarray, depth_tolerance_m: float, pixel_radius: int) -> list[CornerLabel]:
-    """Labels for the towel's 4 corners from the clean (noise-free) render."""
+                  instance: np.ndarray, depth_tolerance_m: float, pixel_radius: int,
+                  ray_tolerance_m: float | None = None) -> list[CornerLabel]:
+    """Labels for the towel's 4 corners from the clean (noise-free) render.
+
+    ``ray_tolerance_m`` defaults to the cloth's collision radius (flexcomp) or its element
+    half-thickness plus 1 mm (ellipsoid grid, whose elements the ray can hit).
+    """
+    if ray_tolerance_m is None:
+        p = scene.spec.towel
+        ray_tolerance_m = p.radius_m if p.model == "flexcomp" else p.element_thickness_m + 0.001
     _m, d = scene.model, scene.data
     pos = scene.cloth.positions(d)
     labels = []
@@ -103,7 +115,7 @@ def label_corners(scene: Scene, intr: Intrinsics, pose: CameraPose, depth_m: np.
         if not in_frame:
             reason = "out_of_frame"
         else:
-            ray_hit = _ray_blocker(scene, pose.t, corner, depth_tolerance_m)
+            ray_hit = _ray_blocker(scene, pose.t, corner, ray_tolerance_m)
             depth_ok = _depth_clear(depth_m, pixel, z[0], depth_tolerance_m, pixel_radius)
             visible = ray_hit == "none" and depth_ok
             if not visible:
@@ -128,12 +140,12 @@ def _ray_blocker(scene: Scene, origin: np.ndarray, target: np.ndarray, tol: floa
     hits = []
     if scene.cloth.flex_id >= 0:
         vert = np.zeros(1, np.int32)
-        h = mujoco.mj_rayFlex(m, d, 0, True, True, True, True, scene.cloth.flex_id, origin, vec, vert)
+        h = mujoco.mj_rayFlex(m, d, 0, False, False, True, False, scene.cloth.flex_id, origin, vec, vert)
         if 0 <= h < dist - tol:
             hits.append((h, "towel"))
     geom = np.full(1, -1, np.int32)
     h = mujoco.mj_ray(m, d, origin, vec, None, True, -1, geom)
-    if 0 <= h < dist - tol and geom[0] >= 0:
+    if 0 <= h < dist - tol and geom[0] >= 0 and geom[0] != scene.table_geom:
         inst = int(scene.geom_instance[geom[0]])
         hits.append((h, "clutter" if inst >= FIRST_CLUTTER_INSTANCE else "towel" if inst == TOWEL_INSTANCE
                      else "table"))

@@ -152,14 +152,15 @@ class CrumpleSimulation:
         if self.steps % _CHECK_EVERY:
             return
         d = self.data
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0 or not np.isfinite(d.qvel).all() \
+        bad = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQPOS)
+        if any(d.warning[w].number > 0 for w in bad) or not np.isfinite(d.qvel).all() \
                 or not np.isfinite(d.qpos).all():
             raise _Unstable("nan")
-        if np.abs(d.qvel).max() > self.cfg.settle.explode_speed_m_s:
+        pos = self.cloth.positions(d)
+        if np.abs(d.qvel).max() > self.cfg.settle.explode_speed_m_s or np.abs(pos).max() > 5.0 \
+                or d.warning[mujoco.mjtWarning.mjWARN_INERTIA].number > 0:
             raise _Unstable("exploded")
-        z = self.cloth.positions(d)[:, 2]
-        if z.min() < -0.2:  # fell through; smaller sinkage is judged once settled
-            pos = self.cloth.positions(d)
+        if pos[:, 2].min() < -0.2:  # fell through or off; smaller sinkage is judged once settled
             raise _Unstable("off_table" if self._outside_table(pos) else "penetration")
 
     def _max_speed(self) -> float:

@@ -9,13 +9,14 @@ Expensive resources (the GL context per resolution) live as long as the sampler.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from simgen.camera import Intrinsics, sample_pose
+from simgen.camera import CameraPose, Intrinsics, sample_pose
 from simgen.cloth import CLOTH_MODELS, TowelParams
 from simgen.clutter import draw_clutter, place_clutter
 from simgen.colour import kelvin_to_rgb
@@ -34,7 +35,7 @@ from simgen.config import (
 )
 from simgen.crumple import CRUMPLE_MODES
 from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_depth
-from simgen.labels import label_corners, visible_points
+from simgen.labels import CornerLabel, label_corners, visible_points
 from simgen.outcome import SampleOutcome
 from simgen.physics import CrumpleSimulation
 from simgen.render import OffscreenRenderer
@@ -78,7 +79,7 @@ class TowelSampler:
         check_weights(self.textures.table_families, TABLE_FAMILIES, "textures.table_families")
         check_weights(self.crumple.mode_weights, CRUMPLE_MODES, "crumple.mode_weights")
         check_choice(self.render.depth_noise, DEPTH_NOISE_MODELS, "render.depth_noise")
-        check_choice(self.crumple.physics.solver, ("CG", "Newton", "PGS"), "crumple.physics.solver")
+        check_choice(self.crumple.physics.solver, ("CG", "Newton"), "crumple.physics.solver")
         for kind in self.scene.clutter.kinds:
             check_choice(kind, CLUTTER_KINDS, "scene.clutter.kinds")
         lo, hi = self.towel.side_range_m
@@ -91,9 +92,7 @@ class TowelSampler:
     # ------------------------------------------------------------------ public API
     def generate(self, seed: int, index: int, attempt: int = 0) -> SampleOutcome:
         """One attempt at sample ``index``; rejected attempts carry a reason, never raise."""
-        streams = dict(zip(_STREAMS, (np.random.default_rng(s) for s in
-                                      np.random.SeedSequence([int(seed), int(index), int(attempt)]).spawn(
-                                          len(_STREAMS)))))
+        streams = self.streams(seed, index, attempt)
         timing = dict(build=0.0, simulate=0.0, render=0.0, label=0.0)
         meta: dict[str, Any] = dict(seed=int(seed), index=int(index), attempt=int(attempt),
                                     generator_version=GENERATOR_VERSION)
@@ -130,18 +129,18 @@ class TowelSampler:
                 return SampleOutcome.rejected(reason, meta, timing)
         lap("simulate")
 
-        rgb, depth, instance, view = self._render(scene, streams["camera"])
-        meta["camera"] = view
+        pos = scene.cloth.positions(scene.data)
+        c = self.camera
+        pose, draw = sample_pose(streams["camera"], np.r_[pos[:, :2].mean(0), 0.0], c.distance_range_m,
+                                 c.elevation_range_deg, c.azimuth_range_deg, c.target_jitter_m)
+        rgb, depth, instance = self.render_view(scene, pose)
+        meta["camera"] = dict(intrinsics=self.intrinsics.as_meta(), pose=pose.as_meta(), draw=draw)
         lap("render")
         towel_mask = instance == TOWEL_INSTANCE
         if int(towel_mask.sum()) < self.render.min_towel_pixels:
             return SampleOutcome.rejected("no_towel_in_view", meta, timing)
 
-        from simgen.camera import CameraPose
-
-        pose = CameraPose(np.asarray(view["pose"]["R"]), np.asarray(view["pose"]["t"]))
-        labels = label_corners(scene, self.intrinsics, pose, depth, instance,
-                               self.render.visibility_depth_tolerance_m, self.render.visibility_pixel_radius)
+        labels = self.label(scene, pose, depth, instance)
         points = visible_points(labels)
         meta["corners"] = [lb.as_meta() for lb in labels]
         meta["num_visible_corners"] = int(len(points))
@@ -174,18 +173,27 @@ class TowelSampler:
             self._renderers[key] = OffscreenRenderer(*key)
         return self._renderers[key]
 
-    def _render(self, scene: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        pos = scene.cloth.positions(scene.data)
-        centre = np.r_[pos[:, :2].mean(0), 0.0]
-        c = self.camera
-        pose, draw = sample_pose(rng, centre, c.distance_range_m, c.elevation_range_deg, c.azimuth_range_deg,
-                                 c.target_jitter_m)
+    @staticmethod
+    def streams(seed: int, index: int, attempt: int = 0) -> dict[str, np.random.Generator]:
+        """Independent random streams of one attempt, from SeedSequence([seed, index, attempt])."""
+        children = np.random.SeedSequence([int(seed), int(index), int(attempt)]).spawn(len(_STREAMS))
+        return {name: np.random.default_rng(child) for name, child in zip(_STREAMS, children)}
+
+    def scene_spec(self, seed: int, index: int, attempt: int = 0) -> SceneSpec:
+        """The scene description that :meth:`generate` would build for this attempt."""
+        return self._draw_scene(self.streams(seed, index, attempt))[0]
+
+    def render_view(self, scene: Scene, pose: CameraPose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Clean RGB (H, W, 3) uint8, depth (H, W) float32 metres, instance ids (H, W) uint8 from ``pose``."""
         scene.set_camera(pose)
-        scene.set_lights(centre[:2])
+        scene.set_lights(scene.cloth.positions(scene.data)[:, :2].mean(0))
         mujoco.mj_forward(scene.model, scene.data)
-        rgb, depth, instance = self.renderer().render(scene)
-        view = dict(intrinsics=self.intrinsics.as_meta(), pose=pose.as_meta(), draw=draw)
-        return rgb, depth, instance, view
+        return self.renderer().render(scene)
+
+    def label(self, scene: Scene, pose: CameraPose, depth: np.ndarray, instance: np.ndarray) -> list[CornerLabel]:
+        """Corner labels of the scene's current state seen from ``pose`` (clean depth and instances)."""
+        return label_corners(scene, self.intrinsics, pose, depth, instance, self.render.visibility_depth_tolerance_m,
+                             self.render.visibility_pixel_radius)
 
     def _draw_scene(self, streams: dict[str, np.random.Generator]) -> tuple[SceneSpec, dict]:
         tc, rng = self.towel, streams["towel"]
@@ -208,12 +216,17 @@ class TowelSampler:
         clutter = draw_clutter(streams["clutter"], self.scene.clutter, self.texture_source)
         lights, light_meta = self._draw_lights(streams["lights"])
         sc = self.scene
+        physics = self.crumple.physics
+        if tc.timestep_s is not None:
+            physics = dataclasses.replace(physics, timestep_s=tc.timestep_s)
+        if tc.contact_solref is not None:
+            physics = dataclasses.replace(physics, contact_solref=tc.contact_solref)
         spec = SceneSpec(
             towel=towel, towel_texture=towel_tex, table_texture=table_tex, table_texture_repeat_m=repeat,
             table_half_size_m=sc.table_half_size_m, table_thickness_m=sc.table_thickness_m,
             table_friction=float(streams["towel"].uniform(*sc.table_friction_range)), clutter=clutter,
             lights=lights, ambient=light_meta["ambient"], headlight=light_meta["headlight"],
-            intrinsics=self.intrinsics if hasattr(self, "intrinsics") else None, physics=self.crumple.physics,
+            intrinsics=self.intrinsics, physics=physics,
             shadow_size=self.render.shadow_size, multisamples=self.render.multisamples)
         draws = dict(towel=towel.as_meta(), textures=dict(split=self.textures.split, towel=towel_family,
                                                           table=table_family, table_repeat_m=repeat),

@@ -3,7 +3,7 @@ shadow_size: 1024
 multisamples: 4
 depth_noise: none                 # none | kinect_v2
 min_towel_pixels: 400
-visibility_depth_tolerance_m: 0.008
+visibility_depth_tolerance_m: 0.005   # between the corner's own surface (-3 mm) and a layer on it (-9 mm)
 visibility_pixel_radius: 2
 effects:
   probability: 0.0                # chance that a sample gets camera effects at all

@@ -14,5 +14,7 @@ radius_m: 0.003
 selfcollide: auto
 air_damping_per_s: 2.0
 element_thickness_m: 0.004
-tendon_stiffness: 200.0
-tendon_damping: 0.5
+tendon_stiffness: 5.0
+tendon_damping: 0.002
+timestep_s: null                  # null = crumple.physics.timestep_s
+contact_solref: null

@@ -1,0 +1,117 @@
+"""TowelSampler: determinism, metadata, config errors and rejection of unstable simulations."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.errors import HydraException
+from hydra.utils import instantiate
+from omegaconf.errors import OmegaConfBaseException
+
+from simgen.config import ConfigError
+from simgen.outcome import REJECTION_REASONS, SampleOutcome
+from simgen.render import gl_available
+from simgen.sampler import TowelSampler
+from simgen.version import GENERATOR_VERSION
+
+CONF = str(Path(__file__).resolve().parents[2] / "conf")
+GL_OK, GL_REASON = gl_available()
+gl = [pytest.mark.gl, pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")]
+
+# small towels and a short budget keep these tests quick; same code path as the defaults
+QUICK = dict(towel={"side_range_m": [0.24, 0.27]}, crumple={"mode_weights": {"drop": 1.0, "fold": 1.0}})
+
+
+def test_config_typo_names_the_key():
+    with pytest.raises(ConfigError, match=r"towel\.frictoin_range.*did you mean 'towel\.friction_range'"):
+        TowelSampler(towel={"frictoin_range": [0.1, 0.2]})
+    with pytest.raises(ConfigError, match=r"crumple\.physics\.solvr"):
+        TowelSampler(crumple={"physics": {"solvr": "CG"}})
+    with pytest.raises(ConfigError, match=r"textures\.split"):
+        TowelSampler(textures={"split": "validation"})
+    with pytest.raises(ConfigError, match=r"camera\.fx"):
+        TowelSampler(camera={"fx": "wide"})
+
+
+def test_config_typo_through_hydra_names_the_key():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        with pytest.raises((HydraException, OmegaConfBaseException), match="frictoin_range"):
+            compose("generate", overrides=["towel.frictoin_range=[0.1,0.2]"])
+        cfg = compose("generate", overrides=["+towel.frictoin_range=[0.1,0.2]"])
+        with pytest.raises(Exception, match=r"towel\.frictoin_range"):
+            instantiate(cfg.sampler)
+
+
+def test_every_config_group_option_instantiates():
+    groups = {"towel": ["flexcomp", "ellipsoid_grid"], "scene": ["table_clutter", "table_only"],
+              "crumple": ["mixed", "flat", "folded"], "camera": ["default", "kinect_v2"],
+              "render": ["default", "sensor_noise"], "preset": ["fast", "quality"]}
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        for group, options in groups.items():
+            for option in options:
+                sampler = instantiate(compose("generate", overrides=[f"{group}={option}"]).sampler)
+                assert isinstance(sampler, TowelSampler)
+
+
+def test_unknown_rejection_reason_is_refused():
+    with pytest.raises(ValueError, match="unknown rejection reason"):
+        SampleOutcome.rejected("bored", {}, {})
+
+
+def test_exploding_simulation_is_rejected_with_a_reason():
+    sampler = TowelSampler(towel={"young_range_pa": [1e10, 1e10]}, scene={"clutter": {"probability": 0.0}},
+                           crumple={"mode_weights": {"drop": 1.0}, "physics": {"timestep_s": 0.05, "iterations": 2}})
+    out = sampler.generate(seed=0, index=0)
+    assert not out.accepted
+    assert out.rejection_reason in ("nan", "exploded")
+    assert out.rgb is None and out.meta["seed"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.gl
+@pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
+def test_same_seed_gives_the_same_sample_and_complete_metadata():
+    first = _first_accepted(TowelSampler(**QUICK), seed=7)
+    second = _first_accepted(TowelSampler(**QUICK), seed=7)
+    for name in ("rgb", "depth_m", "towel_mask", "instance_mask", "points"):
+        np.testing.assert_array_equal(getattr(first, name), getattr(second, name), err_msg=name)
+    assert json.dumps(first.meta, sort_keys=True) == json.dumps(second.meta, sort_keys=True)
+
+    out = first
+    h, w = out.rgb.shape[:2]
+    assert out.rgb.dtype == np.uint8 and out.rgb.shape == (512, 512, 3)
+    assert out.depth_m.dtype == np.float32 and out.depth_m.shape == (h, w)
+    assert out.towel_mask.dtype == bool and out.instance_mask.dtype == np.uint8
+    assert np.array_equal(out.towel_mask, out.instance_mask == 1)
+    assert 0.5 < float(np.median(out.depth_m[out.towel_mask])) < 1.0  # ~80 cm away
+    meta = out.meta
+    assert meta["generator_version"] == GENERATOR_VERSION and meta["seed"] == 7
+    assert set(meta["camera"]["intrinsics"]) == {"fx", "fy", "cx", "cy", "width", "height"}
+    assert np.allclose(np.asarray(meta["camera"]["pose"]["R"]) @ np.asarray(meta["camera"]["pose"]["R"]).T,
+                       np.eye(3))
+    assert len(meta["corners"]) == 4
+    for corner in meta["corners"]:
+        assert {"position_m", "pixel", "in_frame", "visible", "hidden_reason", "angle_deg"} <= set(corner)
+        assert corner["hidden_reason"] in (None, "self_occluded", "occluded_by_clutter", "out_of_frame")
+        assert corner["visible"] == (corner["hidden_reason"] is None)
+    assert len(out.points) == sum(c["visible"] for c in meta["corners"])
+    for key in ("size_m", "grid", "mass_kg", "young_pa", "yield_strain", "friction", "model"):
+        assert key in meta["towel"]
+    assert {"cloth_model", "towel_texture", "table_texture", "crumple_mode", "clutter"} <= set(meta["tags"])
+    assert all(isinstance(k, str) and isinstance(v, str) for k, v in meta["tags"].items())
+    assert set(out.timing) >= {"build", "simulate", "render", "label"}
+    json.dumps(meta)  # JSON-serialisable as it is
+
+
+def _first_accepted(sampler: TowelSampler, seed: int) -> SampleOutcome:
+    with sampler:
+        for attempt in range(6):
+            out = sampler.generate(seed=seed, index=0, attempt=attempt)
+            assert out.accepted or out.rejection_reason in REJECTION_REASONS
+            if out.accepted:
+                return out
+    raise AssertionError("no accepted attempt in 6")
