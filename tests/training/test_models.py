@@ -88,7 +88,7 @@ def test_stem_extension_keeps_rgb_filters_and_zeroes_the_rest():
     encoder = timm.create_model("test_convnext", features_only=True, pretrained=False)
     before = encoder.stem_0.weight.detach().clone()
     encoder_module.extend_stem_with_zero_channels(encoder, 5)
-    after = encoder.stem_0.weight
+    after = encoder.stem_0.weight.detach()
     assert after.shape[1] == 5 and torch.equal(after[:, :3], before) and float(after[:, 3:].abs().sum()) == 0
 
 
