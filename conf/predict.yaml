@@ -9,7 +9,7 @@ split: null                # for a dataset input: a conf/split name (test, novel
 device: cpu
 backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)
 onnx_path: null
-localizer: null            # null: the run's localizer; locnet | voting
+localizer_kind: null       # null: the localizer the run was trained with; locnet | voting
 threshold: null            # null: the run's validation threshold
 overlays: true
 max_overlays: 64

@@ -1,12 +1,13 @@
 # python -m training: train DenseRegNet (CeDiRNet-3DoF). Pick a recipe with experiment=...
 # (pretrain_synthetic, finetune_vicos, the Table II ablations, cpu_demo); see docs/training.md.
+# _self_ comes first so that the groups and the experiment override this file's values.
 defaults:
+  - _self_
   - model: mobilenetv2
   - data: synthetic
   - optim: adam_poly
   - localizer: locnet
   - experiment: null
-  - _self_
 
 name: default            # run name; checkpoints and logs go to run_dir
 run_dir: runs/${name}

@@ -57,7 +57,7 @@ def export_onnx(checkpoint: str | Path, out: str | Path | None = None, localizer
 
 
 def run(cfg: DictConfig) -> Path:
-    path = export_onnx(cfg.checkpoint, cfg.out, cfg.localizer, cfg.localizer_checkpoint, int(cfg.opset))
+    path = export_onnx(cfg.checkpoint, cfg.out, cfg.localizer_kind, cfg.localizer_checkpoint, int(cfg.opset))
     print(f"[export_onnx] wrote {path}")
     return path
 

@@ -80,7 +80,7 @@ def predict_images(detector: GraspPointDetector, images: list[InputImage], overl
 
 
 def run(cfg: DictConfig) -> Path:
-    detector = GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer,
+    detector = GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer_kind,
                                                   threshold=cfg.threshold, backend=cfg.backend,
                                                   onnx_path=cfg.onnx_path)
     images = list_inputs(cfg.input, cfg.split)

@@ -12,6 +12,7 @@ train:
   max_depth_m: 2.0
   cache_dir: null
   limit: null
+  geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
   augmentation:
     _target_: training.data.PaperAugmentation
     blur_probability: 0.5

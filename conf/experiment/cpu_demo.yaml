@@ -10,6 +10,8 @@ data:
   size: 256
   train:
     cache_dir: ${run_dir}/cache
+    geometric:            # a few hundred images must generalise: add flips and transposition
+      _target_: training.data.GeometricAugmentation
 optim:
   optimizer:
     lr: 5.0e-4

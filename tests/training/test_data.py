@@ -139,3 +139,28 @@ def test_bad_arguments_are_named():
         TowelDataset("/nonexistent", channels="rgbdx")
     with pytest.raises(DatasetError, match="nonexistent"):
         TowelDataset("/nonexistent")
+
+
+def test_geometric_augmentation_moves_labels_with_the_pixels(tmp_path):
+    """Flip/transpose an image with one bright corner pixel: the label follows the pixel
+    and the approach angle turns like the image."""
+    from training.data import GeometricAugmentation
+
+    rgb = np.zeros((16, 16, 3), np.uint8)
+    rgb[3, 10] = 255  # corner at x=10, y=3
+    corners, theta = np.array([[10.0, 3.0]]), np.array([0.3])
+    augmentation = GeometricAugmentation()
+    for params in ({"hflip": True, "vflip": False, "transpose": False},
+                   {"hflip": False, "vflip": True, "transpose": True},
+                   {"hflip": True, "vflip": True, "transpose": True}):
+        out_rgb, _, out_corners, out_theta = augmentation.apply(rgb, None, corners, theta, params)
+        y, x = np.argwhere(out_rgb[..., 0] == 255)[0]
+        np.testing.assert_allclose(out_corners[0], [x, y])
+        dx, dy = np.sin(0.3), np.cos(0.3)
+        if params["hflip"]:
+            dx = -dx
+        if params["vflip"]:
+            dy = -dy
+        if params["transpose"]:
+            dx, dy = dy, dx
+        np.testing.assert_allclose(out_theta[0], np.arctan2(dx, dy))

@@ -74,7 +74,7 @@ def test_detector_runs_at_the_training_scale(checkpoint):
 def test_predict_cli_on_a_dataset_and_on_a_plain_folder(tmp_path, checkpoint):
     dataset = write_shapes_dataset(tmp_path / "data", count=3, size=40)
     cfg = compose_config("predict", [f"checkpoint={checkpoint}", f"input={dataset}", f"out={tmp_path / 'out1'}",
-                                     "localizer=voting"])
+                                     "localizer_kind=voting"])
     predictions = read_predictions(predict_run(cfg))
     assert len(predictions) == 3 and all(p.image_size == (40, 40) for p in predictions.values())
     assert len(list((tmp_path / "out1" / "overlays").glob("*.jpg"))) == 3
@@ -85,7 +85,7 @@ def test_predict_cli_on_a_dataset_and_on_a_plain_folder(tmp_path, checkpoint):
         atomic_save_image(folder / "rgb" / f"{name}.png", rng.integers(0, 255, (h, w, 3), dtype=np.uint8))
         atomic_save_npy(folder / "depth" / f"{name}.npy", np.full((h, w), 800.0, np.float32))
     cfg = compose_config("predict", [f"checkpoint={checkpoint}", f"input={folder}", f"out={tmp_path / 'out2'}",
-                                     "localizer=voting", "overlays=false"])
+                                     "localizer_kind=voting", "overlays=false"])
     predictions = read_predictions(predict_run(cfg))
     assert sorted(predictions) == ["rgb/a.png", "rgb/b.png"]
     assert predictions["rgb/b.png"].image_size == (64, 33)
@@ -95,6 +95,6 @@ def test_missing_depth_for_an_rgbd_model_names_the_image(tmp_path, checkpoint):
     folder = tmp_path / "photos"
     atomic_save_image(folder / "x.png", np.zeros((20, 20, 3), np.uint8))
     cfg = compose_config("predict", [f"checkpoint={checkpoint}", f"input={folder}", f"out={tmp_path / 'out'}",
-                                     "localizer=voting"])
+                                     "localizer_kind=voting"])
     with pytest.raises(ValueError, match="x.png: no depth file"):
         predict_run(cfg)

@@ -47,7 +47,7 @@ def test_paper_recipe_defaults():
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_instantiates(experiment, shapes_root, vicos_tree):
     cfg = compose_config("train", [f"experiment={experiment}", "model=tiny", f"synthetic_root={shapes_root}",
-                                   f"dataset_root={vicos_tree.root}"])
+                                   f"dataset_root={vicos_tree.root}", "localizer=voting", "data.size=64"])
     model = instantiate(cfg.model)
     loss = instantiate(cfg.loss)
     train_set = instantiate(cfg.data.train)
@@ -70,7 +70,7 @@ def test_config_typos_are_named(shapes_root):
     cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "+data.train.sizee=32"])
     with pytest.raises(InstantiationException, match="sizee"):
         instantiate(cfg.data.train)
-    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "trainer.resume=maybe"])
+    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "trainer.resume=maybe", "localizer=voting"])
     with pytest.raises(ValueError, match="resume"):
         run(cfg)
 

@@ -18,11 +18,12 @@ import torch
 from torchvision.transforms.v2 import functional as F
 
 
-def sample_generator(seed: int, epoch: int, index: int) -> torch.Generator:
-    """A torch generator that is a pure function of (seed, epoch, index).
+def sample_generator(seed: int, epoch: int, index: int, stream: str = "photometric") -> torch.Generator:
+    """A torch generator that is a pure function of (seed, epoch, index, stream).
 
-    The three numbers are hashed (not added), so nearby triples give unrelated streams."""
-    digest = hashlib.blake2b(f"{seed}/{epoch}/{index}".encode(), digest_size=8).digest()
+    The numbers are hashed (not added), so nearby triples give unrelated streams; each
+    augmentation has its own ``stream`` so enabling one never changes another's draws."""
+    digest = hashlib.blake2b(f"{seed}/{epoch}/{index}/{stream}".encode(), digest_size=8).digest()
     generator = torch.Generator()
     generator.manual_seed(int.from_bytes(digest, "little") & ((1 << 63) - 1))
     return generator
@@ -85,3 +86,48 @@ class PaperAugmentation:
 
     def __call__(self, image: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         return self.apply(image, self.draw(generator))
+
+
+class GeometricAugmentation:
+    """Optional flips and (for square inputs) transposition, labels transformed with them.
+
+    Not in the paper (which used photometric augmentation only); useful when a small
+    synthetic set has to generalise (the CPU demo). Corners are (x, y) network pixels with
+    pixel centres at integers; the approach direction (sin theta, cos theta) = (dx, dy)
+    is flipped/swapped like any vector, so angles stay consistent with the image.
+    """
+
+    def __init__(self, horizontal_flip: float = 0.5, vertical_flip: float = 0.5, transpose: float = 0.5) -> None:
+        self.horizontal_flip = float(horizontal_flip)
+        self.vertical_flip = float(vertical_flip)
+        self.transpose = float(transpose)
+
+    def draw(self, generator: torch.Generator) -> dict[str, bool]:
+        u = torch.rand(3, generator=generator).tolist()
+        return {"hflip": u[0] < self.horizontal_flip, "vflip": u[1] < self.vertical_flip,
+                "transpose": u[2] < self.transpose}
+
+    def apply(self, rgb, depth, corners, angles, params: dict[str, bool]):
+        """rgb (H, W, 3), depth (H, W) or None, corners (N, 2), angles (N,) -> transformed copies."""
+        import numpy as np
+
+        height, width = rgb.shape[:2]
+        corners = np.array(corners, dtype=np.float64).reshape(-1, 2)
+        dx, dy = np.sin(angles), np.cos(angles)
+        if params["hflip"]:
+            rgb, depth = rgb[:, ::-1], None if depth is None else depth[:, ::-1]
+            corners[:, 0] = width - 1 - corners[:, 0]
+            dx = -dx
+        if params["vflip"]:
+            rgb, depth = rgb[::-1], None if depth is None else depth[::-1]
+            corners[:, 1] = height - 1 - corners[:, 1]
+            dy = -dy
+        if params["transpose"] and height == width:
+            rgb, depth = rgb.transpose(1, 0, 2), None if depth is None else depth.T
+            corners = corners[:, ::-1]
+            dx, dy = dy, dx
+        contiguous = None if depth is None else np.ascontiguousarray(depth)
+        return np.ascontiguousarray(rgb), contiguous, np.ascontiguousarray(corners), np.arctan2(dx, dy)
+
+    def __call__(self, rgb, depth, corners, angles, generator: torch.Generator):
+        return self.apply(rgb, depth, corners, angles, self.draw(generator))

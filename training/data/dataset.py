@@ -19,7 +19,7 @@ from torch.utils.data import Dataset
 from dataset_contract import DatasetError, Sample, filter_samples, load_depth_mm, load_rgb, open_dataset
 from dataset_contract.split_config import load_split, split_from_config
 from dataset_contract.splits import Split
-from training.data.augmentation import PaperAugmentation, sample_generator
+from training.data.augmentation import GeometricAugmentation, PaperAugmentation, sample_generator
 from training.data.cache import ResizedImageCache, cache_fingerprint
 from training.data.transforms import as_size, prepare_depth, resize_rgb, scale_points_corners, to_input_tensor
 
@@ -45,6 +45,7 @@ class TowelDataset(Dataset):
         size: network input size, int or (height, width).
         channels: "rgb" or "rgbd" (depth as the 4th channel, normalised to [0, 1]).
         augmentation: photometric augmentation, or None (validation).
+        geometric: optional flips/transposition (not in the paper; the CPU demo uses it).
         seed: seed of the per-sample augmentation generators.
         max_depth_m: depth mapped to 1.0 (see dataset_contract.normalise_depth).
         cache_dir: folder for a disk cache of resized inputs (None: decode every time).
@@ -63,7 +64,8 @@ class TowelDataset(Dataset):
     def __init__(self, root: str | Path, split: str | Mapping[str, Any] | Split | None = "all",
                  size: int | Sequence[int] = 512, channels: str = "rgbd",
                  augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
-                 cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True) -> None:
+                 cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
+                 geometric: GeometricAugmentation | None = None) -> None:
         if channels not in CHANNEL_MODES:
             raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
         self.root = Path(root)
@@ -71,6 +73,7 @@ class TowelDataset(Dataset):
         self.size = as_size(size)
         self.channels = channels
         self.augmentation = augmentation
+        self.geometric = geometric
         self.seed = int(seed)
         self.max_depth_m = float(max_depth_m)
         self.with_targets = with_targets
@@ -153,13 +156,16 @@ class TowelDataset(Dataset):
     def __getitem__(self, item: int | tuple[int, int]) -> dict[str, Any]:
         epoch, index = item if isinstance(item, tuple) else (0, item)
         rgb, depth, original = self.load_resized(index)
+        corners, angles = self.labels(index, original)
+        if self.geometric is not None:
+            rgb, depth, corners, angles = self.geometric(rgb, depth, corners, angles,
+                                                         sample_generator(self.seed, epoch, index, "geometric"))
         if self.augmentation is not None:
             image = torch.from_numpy(rgb).permute(2, 0, 1).float().div_(255.0)
             image = self.augmentation(image, sample_generator(self.seed, epoch, index))
             network_input = to_input_tensor(image, depth)
         else:
             network_input = to_input_tensor(rgb, depth)
-        corners, angles = self.labels(index, original)
         item_out: dict[str, Any] = {
             "image": network_input,
             "corners": torch.as_tensor(corners, dtype=torch.float32).reshape(-1, 2),

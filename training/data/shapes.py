@@ -37,7 +37,6 @@ def write_shapes_dataset(root: str | Path, count: int, size: int = 64, seed: int
         rgb = rng.integers(0, 90, (size, size, 3), dtype=np.uint8)
         centre = rng.uniform(0.4, 0.6, 2) * size
         radius = rng.uniform(0.22, 0.32) * size
-        angles = np.sort(rng.uniform(0, 2 * np.pi, 4) + np.arange(4) * 0.0)
         angles = np.sort((np.arange(4) * np.pi / 2 + rng.uniform(-0.4, 0.4, 4) + rng.uniform(0, 2 * np.pi)) %
                          (2 * np.pi))
         corners = centre + radius * np.column_stack([np.cos(angles), np.sin(angles)])
