@@ -28,7 +28,8 @@ def utc_now() -> str:
 class SampleResult:
     """What a worker reports back for one sample index (small: the arrays stay on disk).
 
-    ``timing`` holds seconds per stage summed over all attempts; ``cpu_s`` is the
+    ``timing`` holds seconds per stage summed over all attempts, as the sampler reports
+    them (CPU time), plus ``write`` (wall time: it waits on the disk); ``cpu_s`` is the
     worker's process CPU time spent on this index, writing included.
     """
 

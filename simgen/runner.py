@@ -138,7 +138,7 @@ def _results(sampler: Any, sampler_config: dict[str, Any], root: Path, todo: Seq
         return
     tasks = [(sampler_config, str(root), index, seed, max_attempts) for index in todo]
     # spawn: a fork would copy GL/EGL state and MuJoCo threads, which is unsafe.
-    pool = multiprocessing.get_context("spawn").Pool(processes=workers)
+    pool = multiprocessing.get_context("spawn").Pool(processes=min(workers, len(todo)))
     try:
         yield from pool.imap_unordered(_worker_task, tasks, chunksize=1)
         pool.close()
