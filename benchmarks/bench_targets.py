@@ -5,7 +5,9 @@ builds all N distance maps, takes ``argmin`` over corners, gathers with fancy in
 and builds each box/hole as a full-image mask (the straightforward way to write it).
 Both run in this process, under ``torch.no_grad``, on the same inputs: 5 warm-up calls,
 then the median of ``--repeats`` calls, with 1 torch thread (as in a DataLoader worker)
-and with the default thread count. The outputs are checked to agree before timing.
+and with the default thread count. Wall and process CPU time are both printed: on a
+shared machine the CPU time with 1 thread is the better estimate of the cost on an idle
+core. The outputs are checked to agree before timing.
 
     .venv/bin/python benchmarks/bench_targets.py [--size 768] [--corners 4] [--repeats 50]
 """
@@ -64,15 +66,21 @@ def naive_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, w
             "orientation_mask": union.float()[None]}
 
 
-def median_ms(function, repeats: int) -> float:
+def median_ms(function, repeats: int) -> tuple[float, float]:
+    """(median wall ms, median CPU ms of this process) over ``repeats`` calls after 5 warm-ups.
+
+    On a shared machine wall time includes waiting for a core; CPU time does not, so with
+    one thread it is the better estimate of what the call costs on an idle core.
+    """
     for _ in range(5):
         function()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1e3
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return statistics.median(wall) * 1e3, statistics.median(cpu) * 1e3
 
 
 def main() -> None:
@@ -96,11 +104,13 @@ def main() -> None:
               f"(outputs agree to 1e-5)")
         for threads in sorted({1, default_threads}):
             torch.set_num_threads(threads)
-            fast_ms = median_ms(lambda: make_targets(corners, angles, size, size), args.repeats)
-            naive_ms = median_ms(lambda: naive_targets(corners, angles, size, size), max(args.repeats // 5, 5))
+            fast_ms, fast_cpu = median_ms(lambda: make_targets(corners, angles, size, size), args.repeats)
+            naive_ms, naive_cpu = median_ms(lambda: naive_targets(corners, angles, size, size),
+                                            max(args.repeats // 5, 5))
             verdict = "OK" if fast_ms <= 5.0 else "over the 5 ms target"
-            print(f"  threads={threads}: make_targets {fast_ms:7.2f} ms ({verdict}); naive reference "
-                  f"{naive_ms:7.2f} ms; speed-up x{naive_ms / fast_ms:.1f}")
+            print(f"  threads={threads}: make_targets wall {fast_ms:7.2f} ms ({verdict}), CPU {fast_cpu:7.2f} ms; "
+                  f"naive reference wall {naive_ms:7.2f} ms, CPU {naive_cpu:7.2f} ms; "
+                  f"speed-up x{naive_ms / fast_ms:.1f} (wall), x{naive_cpu / fast_cpu:.1f} (CPU)")
         torch.set_num_threads(default_threads)
 
 

@@ -74,29 +74,15 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     if count == 0:
         return _targets_without_corners(height, width, device)
 
-    # Nearest corner. |c - p|^2 = |p|^2 + (|c|^2 - 2 c.p) and |p|^2 is the same for every
-    # corner, so the nearest corner minimises score_k(p) = |c_k|^2 - 2 c_k.p, which is
-    # separable: (N, H, 1) + (N, 1, W). Coordinates are centred on the image to keep the
-    # float32 scores small (exact for integer corners). Exact ties go to the lower corner
-    # index. The winner's (x, y, sin, cos) are gathered with a one-hot matmul: torch's argmin
-    # over a short leading axis and fancy indexing are each >10x slower than this on CPU.
     grid = _pixel_grid(height, width, device)  # (3, HW): x, y, 1
     pixels = height * width
     table = torch.stack([corners_xy[:, 0], corners_xy[:, 1], torch.sin(angles), torch.cos(angles)])  # (4, N)
     if count == 1:
         gathered = table.expand(4, pixels)
     else:
-        centre = torch.tensor([(width - 1) / 2.0, (height - 1) / 2.0], device=device)
-        centred = corners_xy - centre
-        row_term = (centred**2).sum(dim=1)[:, None] - 2.0 * centred[:, 1:2] * (grid[1, ::width] - centre[1])[None]
-        col_term = -2.0 * centred[:, 0:1] * (grid[0, :width] - centre[0])[None]
-        score = (row_term[:, :, None] + col_term[:, None, :]).view(count, pixels)  # (N, HW)
-        one_hot = (score <= score.amin(dim=0)).to(torch.float32)
-        tied = torch.nonzero(one_hot.sum(dim=0) > 1).flatten()  # rare: pixels exactly between corners
-        if tied.numel() > 0:
-            candidates = one_hot[:, tied]
-            one_hot[:, tied] = ((candidates.cumsum(dim=0) == 1) & (candidates > 0)).to(torch.float32)
-        gathered = table @ one_hot  # (4, HW): x, y, sin, cos of the nearest corner
+        gathered = _nearest_by_row_runs(corners_xy, table, height, width)
+        if gathered is None:  # float rounding at a triple point broke a row's partition: exact fallback
+            gathered = _nearest_by_one_hot(corners_xy, table, grid, height, width)
     delta = gathered[:2] - grid[:2]  # (2, HW) pixels
     squared = delta[0] * delta[0]
     squared.addcmul_(delta[1], delta[1])
@@ -115,6 +101,68 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
         "direction_weight": weight[None],
         "orientation_mask": box_union[None],
     }
+
+
+def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: int,
+                         width: int) -> torch.Tensor | None:
+    """(4, H*W) x, y, sin, cos of each pixel's nearest corner, built from per-row runs.
+
+    Voronoi cells are convex, so in every image row each corner owns one run of pixels.
+    With s_k(x) = |c_k|^2 - 2 c_k.p (|p|^2 is common to all corners), corner k beats j on
+    one side of a single crossing x = t_jk per row, computed once per pair in float64, so
+    neighbouring runs share their end exactly. The first integer pixel of the right-hand run
+    is ceil(t) or floor(t) + 1, whichever gives an exact tie to the lower corner index.
+    Run lengths then feed one ``repeat_interleave`` that writes the four planes: the only
+    full-image pass. Returns None if rounding made a row's runs not sum to the width.
+    """
+    count = corners_xy.shape[0]
+    c = corners_xy.to(torch.float64)
+    ys = torch.arange(height, dtype=torch.float64, device=c.device)
+    slope = -2.0 * c[:, 0]  # (N,) s_k(x, y) = slope_k x + offset_k(y)
+    offset = (c**2).sum(dim=1)[None, :] - 2.0 * c[:, 1][None, :] * ys[:, None]  # (H, N)
+    alpha = slope[:, None] - slope[None, :]  # (N, N) [k, j]: k beats j where alpha x < beta
+    beta = offset[:, None, :] - offset[:, :, None]  # (H, N, N) [y, k, j] = offset_j - offset_k
+    index = torch.arange(count, device=c.device)
+    k_index, j_index = index[:, None], index[None, :]
+    k_is_left = alpha > 0  # k left of j: k wins for x < t
+    k_is_right = alpha < 0
+    crossing = beta / torch.where(alpha == 0, torch.ones_like(alpha), alpha)
+    right_is_lower = torch.where(k_is_left, j_index < k_index, k_index < j_index)  # exact tie -> right run
+    first_right = torch.where(right_is_lower, torch.ceil(crossing), torch.floor(crossing) + 1.0)
+    first_right = first_right.clamp(0.0, float(width))
+    start = torch.where(k_is_right, first_right, torch.zeros_like(first_right)).amax(dim=2)  # (H, N)
+    stop = torch.where(k_is_left, first_right, torch.full_like(first_right, float(width))).amin(dim=2)
+    same_column = (alpha == 0) & (k_index != j_index)
+    loses_row = same_column & ((beta < 0) | ((beta == 0) & (k_index > j_index)))
+    stop = torch.where(loses_row.any(dim=2), torch.zeros_like(stop), stop)
+    lengths = (stop - start).clamp_min(0.0).long()  # (H, N)
+    if not bool((lengths.sum(dim=1) == width).all()):
+        return None
+    order = torch.argsort(start, dim=1, stable=True)  # runs left to right (empty runs add nothing)
+    run_values = table[:, order].reshape(4, height * count)
+    return torch.repeat_interleave(run_values, lengths.gather(1, order).reshape(-1), dim=1,
+                                   output_size=height * width)
+
+
+def _nearest_by_one_hot(corners_xy: torch.Tensor, table: torch.Tensor, grid: torch.Tensor, height: int,
+                        width: int) -> torch.Tensor:
+    """Same result as :func:`_nearest_by_row_runs` by brute force over (N, H*W) scores.
+
+    score_k = |c_k|^2 - 2 c_k.p in image-centred coordinates (exact for integer corners),
+    minimum over N, exact ties to the lower index, gathered with a one-hot matmul.
+    """
+    count, pixels = corners_xy.shape[0], height * width
+    centre = torch.tensor([(width - 1) / 2.0, (height - 1) / 2.0], device=corners_xy.device)
+    centred = corners_xy - centre
+    row_term = (centred**2).sum(dim=1)[:, None] - 2.0 * centred[:, 1:2] * (grid[1, ::width] - centre[1])[None]
+    col_term = -2.0 * centred[:, 0:1] * (grid[0, :width] - centre[0])[None]
+    score = (row_term[:, :, None] + col_term[:, None, :]).view(count, pixels)  # (N, HW)
+    one_hot = (score <= score.amin(dim=0)).to(torch.float32)
+    tied = torch.nonzero(one_hot.sum(dim=0) > 1).flatten()  # rare: pixels exactly between corners
+    if tied.numel() > 0:
+        candidates = one_hot[:, tied]
+        one_hot[:, tied] = ((candidates.cumsum(dim=0) == 1) & (candidates > 0)).to(torch.float32)
+    return table @ one_hot
 
 
 def _direction_weight(corners_xy: torch.Tensor, height: int, width: int, box_size: int,

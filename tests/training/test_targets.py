@@ -156,3 +156,28 @@ def test_batch_variant_and_bad_input():
         make_targets(torch.zeros((2, 3)), torch.zeros(2), 8, 8)
     with pytest.raises(ValueError, match="angles"):
         make_targets(torch.zeros((2, 2)), torch.zeros(3), 8, 8)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_row_runs_agree_with_brute_force_including_ties_and_shared_columns(seed):
+    from training.targets import _nearest_by_one_hot, _nearest_by_row_runs, _pixel_grid
+
+    generator = torch.Generator().manual_seed(seed)
+    corners = torch.randint(0, 40, (6, 2), generator=generator).float()  # integer: many exact ties
+    corners[1, 0] = corners[0, 0]  # two corners in the same column
+    corners[2] = corners[3] + torch.tensor([0.5, -7.25])
+    table = torch.stack([corners[:, 0], corners[:, 1], torch.rand(6, generator=generator),
+                         torch.rand(6, generator=generator)])
+    runs = _nearest_by_row_runs(corners, table, 37, 41)
+    brute = _nearest_by_one_hot(corners, table, _pixel_grid(37, 41, torch.device("cpu")), 37, 41)
+    assert runs is not None
+    assert torch.equal(runs, brute)
+
+
+def test_corners_outside_the_image_still_define_the_field():
+    t = make_targets(torch.tensor([[-20.0, 5.0], [70.0, 5.0]]), torch.tensor([0.0, 1.0]), 10, 50)
+    ref_dir, _, _, _ = _reference_targets([(-20.0, 5.0), (70.0, 5.0)], [0.0, 1.0], 10, 50)  # boxes miss the image
+    np.testing.assert_allclose(t["direction"].numpy(), ref_dir, atol=1e-5)
+    assert float(t["orientation_mask"].sum()) == 0.0
+    assert float(t["direction_weight"].sum()) == pytest.approx(1.0, abs=1e-5)
+    assert torch.allclose(t["direction_weight"], torch.full((1, 10, 50), 1 / 500))
