@@ -10,10 +10,17 @@ For other variants call ``fixtures.vicos_tree.build_vicos_tree(tmp_path, ...)``.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 import pytest
+
+# Headless rendering and no model-hub access, whichever way pytest is started. These must
+# be set before mujoco or timm is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 # Make ``fixtures`` importable from any test under any --import-mode (prepend mode does
 # this by itself; importlib mode does not).
