@@ -150,7 +150,8 @@ def load_model_weights(path: str | Path, module: torch.nn.Module, state_dict: di
         def short(items: list[str]) -> str:
             return ", ".join(items[:6]) + (f" ... ({len(items)} in all)" if len(items) > 6 else "")
 
-        parts = [f"missing {short(missing)}" if missing else "", f"unexpected {short(unexpected)}" if unexpected else "",
+        parts = [f"missing {short(missing)}" if missing else "",
+                 f"unexpected {short(unexpected)}" if unexpected else "",
                  f"shape mismatch {short(wrong_shape)}" if wrong_shape else ""]
         raise CheckpointError(path, f"{what} weights do not fit: " + "; ".join(p for p in parts if p))
     module.load_state_dict(state_dict)

@@ -10,6 +10,7 @@ data-dependent). ``GraspPointDetector.from_checkpoint(..., backend="onnx")`` run
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import hydra
@@ -50,8 +51,12 @@ def export_onnx(checkpoint: str | Path, out: str | Path | None = None, localizer
     out = Path(out) if out else Path(checkpoint).with_suffix(".onnx")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
-    torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names, opset_version=opset,
-                      dynamic_axes={"image": {0: "batch"}, **{n: {0: "batch"} for n in names}}, dynamo=False)
+    with warnings.catch_warnings():  # the tracer's notes on shape checks are expected (fixed input size)
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        warnings.simplefilter("ignore", DeprecationWarning)
+        torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names,
+                          opset_version=opset, dynamic_axes={"image": {0: "batch"}, **{n: {0: "batch"} for n in names}},
+                          dynamo=False)
     tmp.replace(out)
     return out
 

@@ -135,7 +135,8 @@ class Trainer:
                  seed: int = 0, device: str = "auto", amp: str = "auto", resume: bool | str = "auto",
                  init_from: str | None = None, max_minutes: float | None = None, max_steps: int | None = None,
                  validate_every_epochs: int = 1, checkpoint_every_steps: int = 500, log_every_steps: int = 20,
-                 image_log_every_steps: int = 500, peak_threshold: float = 0.1, eval_size: tuple[int, int] | None = None,
+                 image_log_every_steps: int = 500, peak_threshold: float = 0.1,
+                 eval_size: tuple[int, int] | None = None,
                  best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
                  tensorboard: bool = True) -> None:
         self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))

@@ -8,6 +8,7 @@ import pytest
 import torch
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
+from pipeline_helpers import single_thread  # noqa: F401
 
 from training.checkpoint import (
     CheckpointError,
@@ -20,6 +21,8 @@ from training.checkpoint import (
 )
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
+
+pytestmark = pytest.mark.usefixtures("single_thread")
 
 
 def tiny_model_config() -> dict:

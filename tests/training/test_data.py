@@ -5,10 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from pipeline_helpers import single_thread  # noqa: F401
 
 from dataset_contract import DatasetError, approach_angle
 from training.data import EpochSampler, PaperAugmentation, TowelDataset, build_loader, sample_generator
 from training.data.transforms import angles_to_original, points_to_network, points_to_original
+
+pytestmark = pytest.mark.usefixtures("single_thread")
 
 
 def test_items_have_the_configured_size_channels_and_targets(vicos_tree):
@@ -16,7 +19,7 @@ def test_items_have_the_configured_size_channels_and_targets(vicos_tree):
     item = dataset[3]
     assert item["image"].shape == (4, 40, 64)
     assert item["image"].dtype == torch.float32
-    assert 0.0 <= float(item["image"].min()) and float(item["image"].max()) <= 1.0
+    assert float(item["image"].min()) >= 0.0 and float(item["image"].max()) <= 1.0
     assert item["targets"]["direction"].shape == (3, 40, 64)
     assert item["targets"]["orientation_mask"].shape == (1, 40, 64)
     assert item["original_size"] == (54, 96)

@@ -1,5 +1,8 @@
 """A 2-process DDP run with gloo through torchrun: gradients (model and uncertainty
-weights) are averaged, so 2 ranks x batch 4 give the weights of 1 process x batch 8."""
+weights) are averaged, so 2 ranks x batch 4 give the weights of 1 process x batch 8.
+
+SGD, not Adam: Adam's first steps are sign-like and would amplify the float rounding of
+near-zero gradients into lr-sized differences."""
 
 from __future__ import annotations
 
@@ -20,7 +23,8 @@ REPO = Path(__file__).resolve().parents[2]
 def train_command(run_dir: Path, root: Path, batch_size: int) -> list[str]:
     return [f"synthetic_root={root}", f"run_dir={run_dir}", "model=tiny", "data.size=32", "trainer.epochs=1",
             f"trainer.batch_size={batch_size}", "trainer.max_steps=2", "trainer.num_workers=0",
-            "trainer.progress=false", "trainer.tensorboard=false", "localizer=voting", "optim.optimizer.lr=1e-3"]
+            "trainer.progress=false", "trainer.tensorboard=false", "localizer=voting",
+            "optim.optimizer._target_=torch.optim.SGD", "optim.optimizer.lr=0.1"]
 
 
 @pytest.mark.slow

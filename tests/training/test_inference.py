@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from pipeline_helpers import compose_config, make_trainer
+from pipeline_helpers import compose_config, make_trainer, single_thread  # noqa: F401
 
 from dataset_contract import approach_angle, read_predictions
 from dataset_contract.io import atomic_save_image, atomic_save_npy
@@ -16,6 +16,8 @@ from training.inference import GraspPointDetector, decode_outputs, to_original
 from training.localization import build_localizer
 from training.predict import run as predict_run
 from training.targets import make_targets
+
+pytestmark = pytest.mark.usefixtures("single_thread")
 
 
 @pytest.fixture(scope="module")

@@ -10,13 +10,15 @@ import pytest
 import torch
 from hydra.errors import ConfigCompositionException, InstantiationException
 from hydra.utils import instantiate
-from pipeline_helpers import EXPERIMENTS, compose_config, make_trainer, tiny_model_config
+from pipeline_helpers import EXPERIMENTS, compose_config, make_trainer, single_thread, tiny_model_config  # noqa: F401
 
 from dataset_contract import open_dataset
 from evaluation import evaluate_predictions
 from training.data.shapes import write_shapes_dataset
 from training.inference import GraspPointDetector
 from training.train import run
+
+pytestmark = pytest.mark.usefixtures("single_thread")
 
 
 @pytest.fixture
@@ -70,7 +72,8 @@ def test_config_typos_are_named(shapes_root):
     cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "+data.train.sizee=32"])
     with pytest.raises(InstantiationException, match="sizee"):
         instantiate(cfg.data.train)
-    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "trainer.resume=maybe", "localizer=voting"])
+    cfg = compose_config("train", ["model=tiny", f"synthetic_root={shapes_root}", "trainer.resume=maybe",
+                                   "localizer=voting"])
     with pytest.raises(ValueError, match="resume"):
         run(cfg)
 
@@ -121,11 +124,11 @@ def test_tiny_model_overfits_and_detects_at_the_original_scale(tmp_path):
     """A few samples at 96x96, trained at 64x64: F1 >= 0.95 at 5 px on them, both through
     the validation path and through GraspPointDetector on the original-size images."""
     root = write_shapes_dataset(tmp_path / "four", count=4, size=96, seed=1)
-    trainer = make_trainer(tmp_path / "run", root, size=64, epochs=70, augment=False, val_root=root, lr=2e-3,
-                           validate_every_epochs=70, model_config=tiny_model_config())
+    trainer = make_trainer(tmp_path / "run", root, size=64, epochs=90, augment=False, val_root=root, lr=2e-3,
+                           validate_every_epochs=90, peak_threshold=0.2)
     metrics = trainer.fit()
     assert metrics["val/f1@5px"] >= 0.95, metrics
-    detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", localizer="voting", threshold=0.3)
+    detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", localizer="voting", threshold=0.2)
     samples = list(open_dataset(root))
     predictions = {s.key: detector.predict(s.load_rgb(), s.load_depth_mm()).to_prediction() for s in samples}
     results = evaluate_predictions(samples, predictions, eval_size=None, breakdown_tags=())

@@ -5,4 +5,5 @@ from training.data.dataset import TowelDataset, collate
 from training.data.loader import build_loader
 from training.data.sampler import EpochSampler
 
-__all__ = ["EpochSampler", "GeometricAugmentation", "PaperAugmentation", "TowelDataset", "build_loader", "collate", "sample_generator"]
+__all__ = ["EpochSampler", "GeometricAugmentation", "PaperAugmentation", "TowelDataset", "build_loader", "collate",
+           "sample_generator"]

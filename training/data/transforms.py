@@ -16,6 +16,7 @@ import torch
 
 from dataset_contract import approach_angle, normalise_depth
 
+
 def as_size(size: int | Sequence[int]) -> tuple[int, int]:
     """Normalise a configured size to (height, width)."""
     if isinstance(size, int):
