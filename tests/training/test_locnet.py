@@ -63,6 +63,18 @@ def test_shipped_checkpoint_localizes_rectangle_centres_on_a_fresh_field():
     assert metrics["f1"] >= 0.8, metrics
 
 
+@pytest.mark.skipif(not DEFAULT_LOCNET_CHECKPOINT.is_file(), reason="assets/locnet_v1.pt not trained yet")
+def test_shipped_checkpoint_finds_towel_corners_in_a_whole_image_field():
+    from training.localization import detect_peaks
+    from training.targets import make_targets
+
+    corners = torch.tensor([[100.0, 120.0], [300.0, 90.0], [320.0, 330.0], [110.0, 310.0]])
+    field = make_targets(corners, torch.zeros(4), 384, 416)["direction"]  # DenseRegNet's ideal output
+    with torch.no_grad():
+        (points, _), = detect_peaks(build_localizer("locnet")(field[None]), threshold=0.5)
+    assert sorted(points.tolist()) == sorted(corners.tolist())
+
+
 def test_corrupt_checkpoint_names_the_file(tmp_path):
     bad = tmp_path / "locnet.pt"
     bad.write_bytes(b"not a checkpoint")
