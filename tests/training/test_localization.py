@@ -91,3 +91,37 @@ def test_build_localizer_errors():
         build_localizer("voting", checkpoint="x.pt")
     with pytest.raises(FileNotFoundError, match="make train-locnet"):
         build_localizer("locnet", checkpoint="/nonexistent/locnet.pt")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["voting", "locnet"])
+def test_localizer_and_peak_map_export_to_onnx_and_match(kind, tmp_path):
+    import warnings
+
+    ort = pytest.importorskip("onnxruntime")
+    if kind == "locnet":
+        from training.localization import DEFAULT_LOCNET_CHECKPOINT
+
+        if not DEFAULT_LOCNET_CHECKPOINT.is_file():
+            pytest.skip("assets/locnet_v1.pt not trained yet")
+
+    class Dense(torch.nn.Module):
+        def __init__(self, localizer):
+            super().__init__()
+            self.localizer = localizer
+
+        def forward(self, direction):
+            return peak_map(self.localizer(direction))
+
+    module = Dense(build_localizer(kind)).eval()
+    field = torch.randn(1, 2, 64, 96)
+    path = tmp_path / "localizer.onnx"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(module, (field,), str(path), dynamo=False, input_names=["direction"])
+    session = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    smooth, peaks = session.run(None, {"direction": field.numpy()})
+    with torch.no_grad():
+        expected_smooth, expected_peaks = module(field)
+    assert abs(smooth - expected_smooth.numpy()).max() < 1e-5
+    assert (peaks == expected_peaks.numpy()).mean() > 0.999
