@@ -36,7 +36,7 @@ class TowelConfig:
     thickness_m: float = 2.3e-4
     poisson: float = 0.3
     damping: float = 0.01
-    yield_range: Range = (0.001, 0.004)           # bending plasticity: keeps folds instead of springing back
+    yield_range: Range = (0.002, 0.006)           # bending plasticity: keeps folds instead of springing back
     friction_range: Range = (0.5, 1.0)
     radius_m: float = 0.003                       # collision radius of the cloth surface
     selfcollide: str = "auto"
@@ -56,14 +56,14 @@ class ClutterConfig:
     on_towel_fraction: float = 0.5                # fraction of objects dropped onto the towel
     kinds: tuple[str, ...] = ("box", "sphere", "cylinder", "capsule", "ellipsoid", "mug", "bottle", "can",
                               "carton")
-    mass_range_kg: Range = (0.05, 0.35)
+    mass_range_kg: Range = (0.03, 0.15)            # light objects: cloth vertices weigh ~0.3 g
     scale_range: Range = (0.8, 1.25)              # multiplies each kind's nominal size
     friction_range: Range = (0.5, 1.0)
 
 
 @dataclass(frozen=True)
 class SceneConfig:
-    table_half_size_m: tuple[float, float] = (0.6, 0.6)
+    table_half_size_m: tuple[float, float] = (0.75, 0.75)
     table_thickness_m: float = 0.03
     table_friction_range: Range = (0.5, 1.0)
     clutter: ClutterConfig = field(default_factory=ClutterConfig)
@@ -73,13 +73,16 @@ class SceneConfig:
 class PhysicsConfig:
     """Solver settings; chosen for speed with stable cloth contact (see docs/simgen.md)."""
 
-    timestep_s: float = 0.004
+    # Measured here: an accurate CG solve (60 iterations, 1e-8) settles a towel far sooner than a
+    # cheap one (15-30 iterations jitter and often never settle), which more than pays for itself
+    # and allows a 5 ms step. See docs/simgen.md for the numbers.
+    timestep_s: float = 0.005
     solver: str = "CG"                            # CG | Newton (PGS is not supported with flex)
-    iterations: int = 30
-    tolerance: float = 1e-6
+    iterations: int = 60
+    tolerance: float = 1e-8
     cone: str = "elliptic"                        # elliptic + impratio stops friction creep
     impratio: float = 10.0
-    contact_solref: tuple[float, float] = (0.008, 1.0)
+    contact_solref: tuple[float, float] = (0.01, 1.0)   # time constant >= 2 timesteps
     contact_solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
 
 
@@ -103,7 +106,7 @@ class CrumpleConfig:
     drop_xy_jitter_m: float = 0.05
     tilt_max_deg: float = 60.0
     air_force_count_range: tuple[int, int] = (0, 3)
-    air_force_weight_range: Range = (0.3, 1.5)    # in multiples of the towel's weight
+    air_force_weight_range: Range = (0.2, 0.8)    # in multiples of the towel weight, for 0.05-0.1 s
     action_count_range: tuple[int, int] = (1, 3)  # crumple mode: grasp actions after landing
     action_kinds: tuple[str, ...] = ("drag", "lift", "push")
     fold_count_range: tuple[int, int] = (1, 2)

@@ -115,7 +115,7 @@ def air_pushes(rng: np.random.Generator, cloth: ClothHandle, cfg: CrumpleConfig,
         v = boundary[rng.integers(len(boundary))]
         direction = rng.normal(size=3)
         direction /= np.linalg.norm(direction)
-        out.append(Push(cloth.patch(v), rng.uniform(0.0, 0.25), rng.uniform(0.05, 0.15),
+        out.append(Push(cloth.patch(v), rng.uniform(0.0, 0.25), rng.uniform(0.05, 0.1),
                         rng.uniform(*cfg.air_force_weight_range) * weight_n * direction))
     return out
 

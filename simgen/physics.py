@@ -60,10 +60,13 @@ class CrumpleSimulation:
     def run(self, rng: np.random.Generator, mode: str) -> SimulationResult:
         cfg = self.cfg
         start, start_meta = initial_pose(rng, self.cloth, mode, cfg, self.yaw_range_deg)
-        self.cloth.set_positions(self.data, start)
-        mujoco.mj_forward(self.model, self.data)
         pushes: list[Push] = air_pushes(rng, self.cloth, cfg, self.weight) if mode in ("drop", "crumple") else []
         grasps: list[Grasp] = [hang_grasp(rng, self.cloth, cfg)] if mode == "hang_drop" else []
+        if grasps:  # held above the table centre (plus jitter), as a person would hold it
+            held = start[grasps[0].patches[0]].mean(0)
+            start[:, :2] += np.asarray(start_meta["xy_m"]) - held[:2]
+        self.cloth.set_positions(self.data, start)
+        mujoco.mj_forward(self.model, self.data)
         folds_total = int(rng.integers(cfg.fold_count_range[0], cfg.fold_count_range[1] + 1)) if mode == "fold" else 0
         folds_done = 0
         landed = mode == "flat"
@@ -102,6 +105,10 @@ class CrumpleSimulation:
     def settle_clutter(self) -> str | None:
         """Step after clutter was placed until everything rests; returns a rejection reason or None."""
         self._still, self._snapshot = 0, None
+        # heavy objects (up to ~1000x a cloth vertex's mass) resting on the cloth make CG jitter;
+        # Newton resolves such mass ratios, and this phase is short
+        self.model.opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+        self.model.opt.iterations = max(self.model.opt.iterations, 50)
         t_end = self.data.time + self.cfg.settle.clutter_max_time_s
         try:
             mujoco.mj_forward(self.model, self.data)

@@ -231,7 +231,8 @@ def _add_clutter(spec: mujoco.MjSpec, k: int, obj: ClutterObject, p: PhysicsConf
     _material(spec, f"{name}_mat", obj.texture, specular=0.3, shininess=0.4)
     body = spec.worldbody.add_body(name=name, pos=[PARKING_XY[0] + 0.4 * k, PARKING_XY[1], 0.5], gravcomp=1.0)
     body.add_freejoint(name=f"{name}_free")
-    common = dict(name=f"{name}_geom", mass=obj.mass_kg, friction=[obj.friction, 0.005, 0.0001],
+    # condim 6 with rolling friction: spheres and cylinders on a crumpled towel come to rest
+    common = dict(name=f"{name}_geom", mass=obj.mass_kg, friction=[obj.friction, 0.01, 0.003], condim=6,
                   material=f"{name}_mat", solref=list(p.contact_solref), solimp=list(p.contact_solimp) + [0.5, 2.0])
     if obj.kind in MESH_KINDS:
         mesh = make_mesh(obj.kind)

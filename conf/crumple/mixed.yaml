@@ -4,7 +4,7 @@ drop_height_m: 0.70
 drop_xy_jitter_m: 0.05
 tilt_max_deg: 60.0
 air_force_count_range: [0, 3]
-air_force_weight_range: [0.3, 1.5]     # multiples of the towel's weight
+air_force_weight_range: [0.2, 0.8]     # multiples of the towel weight, for 0.05-0.1 s
 action_count_range: [1, 3]
 action_kinds: [drag, lift, push]
 fold_count_range: [1, 2]
@@ -12,13 +12,14 @@ hang_time_range_s: [0.6, 1.2]
 grasp_frequency_rad_s: 12.0
 grasp_force_cap_weights: 4.0
 physics:
-  timestep_s: 0.004
+  # accurate CG solves settle the towel much sooner than cheap ones (docs/simgen.md)
+  timestep_s: 0.005
   solver: CG
-  iterations: 30
-  tolerance: 1.0e-6
+  iterations: 60
+  tolerance: 1.0e-8
   cone: elliptic
   impratio: 10.0
-  contact_solref: [0.008, 1.0]
+  contact_solref: [0.01, 1.0]     # time constant >= 2 timesteps
   contact_solimp: [0.95, 0.99, 0.0005]
 settle:
   speed_threshold_m_s: 0.05

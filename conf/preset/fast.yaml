@@ -1,10 +1,9 @@
 # @package _global_
-# Faster, slightly rougher samples: fewer solver iterations, shorter settle budget, smaller shadows.
+# Faster, slightly rougher samples: looser settling, shorter budget, smaller shadows, less anti-aliasing.
 crumple:
-  physics:
-    iterations: 20
   settle:
-    max_time_s: 5.0
+    max_time_s: 4.5
+    speed_threshold_m_s: 0.08
 render:
   shadow_size: 512
   multisamples: 2

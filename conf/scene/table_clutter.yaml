@@ -1,5 +1,5 @@
 # A table with household clutter on it and on the towel (half of the samples, as in the real dataset).
-table_half_size_m: [0.6, 0.6]
+table_half_size_m: [0.75, 0.75]
 table_thickness_m: 0.03
 table_friction_range: [0.5, 1.0]
 clutter:
@@ -7,6 +7,6 @@ clutter:
   count_range: [1, 5]
   on_towel_fraction: 0.5
   kinds: [box, sphere, cylinder, capsule, ellipsoid, mug, bottle, can, carton]
-  mass_range_kg: [0.05, 0.35]
+  mass_range_kg: [0.03, 0.15]
   scale_range: [0.8, 1.25]
   friction_range: [0.5, 1.0]
