@@ -134,5 +134,5 @@ def test_decoder_and_heads_use_small_xavier_init():
     last = model.direction_head[-1]
     fan_in, fan_out = last.weight.shape[1] * 9, last.weight.shape[0] * 9
     expected_std = 0.1 * (2.0 / (fan_in + fan_out)) ** 0.5
-    assert float(last.weight.std()) == pytest.approx(expected_std, rel=0.3)
-    assert float(last.bias.abs().sum()) == 0.0
+    assert float(last.weight.detach().std()) == pytest.approx(expected_std, rel=0.3)
+    assert float(last.bias.detach().abs().sum()) == 0.0
