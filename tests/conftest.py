@@ -22,6 +22,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+# Triton (pulled in by torch._dynamo, e.g. via torchvision.ops) segfaults when its bundled
+# LLVM loads after Mesa's EGL driver has made a GL context current; loading it first is
+# safe. Only a process that renders and then trains hits this, which the test session does.
+try:
+    import torch._dynamo  # noqa: F401
+except ImportError:  # torch is optional for the simgen and evaluation tests
+    pass
+
 # Make ``fixtures`` importable from any test under any --import-mode (prepend mode does
 # this by itself; importlib mode does not).
 if str(Path(__file__).resolve().parent) not in sys.path:
