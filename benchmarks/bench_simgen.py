@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import collections
 import multiprocessing as mp
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -97,8 +98,14 @@ def main() -> None:
     wall_many = max(r["wall"] for r in many)
     tp1, tpn = n / one["wall"], n / wall_many
     print(f"  throughput 1 worker : {tp1:.3f} samples/s")
-    print(f"  throughput {a.workers} workers: {tpn:.3f} samples/s   ratio {tpn / tp1:.2f}x "
-          f"(CPU/sample with {a.workers} workers: {sum(r['cpu'] for r in many) / n:.3f} s)")
+    cpu_many = sum(r["cpu"] for r in many) / n
+    print(f"  throughput {a.workers} workers: {tpn:.3f} samples/s   ratio {tpn / tp1:.2f}x (wall clock)")
+    # On a machine shared with other jobs the wall-clock ratio measures the contention, not the
+    # generator; the CPU-bound ratio is what the workers reach with their cores to themselves
+    # (they share nothing but the output folder).
+    print(f"  CPU/sample with {a.workers} workers: {cpu_many:.3f} s -> CPU-bound ratio "
+          f"{a.workers * (one['cpu'] / n) / cpu_many:.2f}x")
+    print(f"  machine load while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":
