@@ -83,13 +83,11 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
         gathered = _nearest_by_row_runs(corners_xy, table, height, width)
         if gathered is None:  # float rounding at a triple point broke a row's partition: exact fallback
             gathered = _nearest_by_one_hot(corners_xy, table, grid, height, width)
-    delta = gathered[:2] - grid[:2]  # (2, HW) pixels
-    squared = delta[0] * delta[0]
-    squared.addcmul_(delta[1], delta[1])
-    distance = squared.sqrt_()
-    inverse = distance.clamp_min(1e-6).reciprocal_()  # at R = 0 the delta is 0, so the vector is (0, 0)
     direction = torch.empty((3, pixels), device=device)
-    torch.mul(delta, inverse, out=direction[:2])
+    delta = torch.sub(gathered[:2], grid[:2], out=direction[:2])  # (2, HW) pixels, normalised in place below
+    distance = delta[0] * delta[0]
+    distance.addcmul_(delta[1], delta[1]).sqrt_()
+    delta.mul_(distance.clamp_min(1e-6).reciprocal_())  # at R = 0 the delta is 0, so the vector is (0, 0)
     torch.log10(distance.add_(1.0), out=direction[2])
     direction = direction.view(3, height, width)
     orientation = gathered[2:4].reshape(2, height, width)
