@@ -7,13 +7,16 @@ threads: 2                  # torch threads for training and evaluation
 generation:
   workers: 2
   # 256x256 renders of the default camera (same field of view: fx scales with the width).
-  common_overrides: [camera.width=256, camera.height=256, camera.fx=309.0195, camera.fy=309.0195, preset=fast]
+  # Settling at 0.12 m/s (labels are read from the same final state as the render, so they
+  # stay exact) rejected 27 % of attempts instead of 68 % in a trial, about 3x faster.
+  common_overrides: [camera.width=256, camera.height=256, camera.fx=309.0195, camera.fy=309.0195, preset=fast,
+                     crumple.settle.speed_threshold_m_s=0.12, crumple.settle.max_time_s=6]
   train:
-    n: 400
+    n: 360
     seed: 1
     overrides: [textures.split=train]
   test:
-    n: 80
+    n: 60
     seed: 2
     overrides: [textures.split=test]   # texture parameters never used in training
 

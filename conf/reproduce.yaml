@@ -6,7 +6,7 @@ dataset_root: data/vicos_towels
 runs_root: runs
 out: runs/reproduce/${table}
 dry_run: false             # only print the plan; tables from the runs that exist
-checkpoints: {}            # {"<row name>": path}: use this checkpoint for a row instead of training
+checkpoints: {}            # {<run name>: path} (finetune_vicos, shared_head, ...): use it instead of training
 train_overrides: []        # added to every training run (e.g. [synthetic_root=/data/synth12k])
 splits: [test, novel_cloth, novel_background, novel_both]
 eval_size: [768, 768]      # the paper's evaluation resolution (width, height)

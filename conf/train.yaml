@@ -37,7 +37,7 @@ trainer:
   checkpoint_every_steps: 500
   log_every_steps: 20
   image_log_every_steps: 500
-  peak_threshold: 0.1      # heatmap score of a detection (validation operating point)
+  peak_threshold: 0.5      # heatmap score of a detection (LocNet peaks at ~1; its held-out best is 0.5)
   eval_size: [768, 768]    # (width, height) of the evaluation resolution (paper: 768x768)
   best_metric: f1@20px
   grad_clip: null

@@ -117,17 +117,6 @@ def format_report(sections: dict[str, Any]) -> str:
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
-    import torch
-    from hydra import compose
-
-    from evaluation.overlays import write_gallery
-    from evaluation.plots import plot_pr_curve
-    from training.checkpoint import build_model_from_checkpoint
-    from training.data import TowelDataset
-    from training.inference import GraspPointDetector
-    from training.train import run as train_run
-
-    torch.set_num_threads(int(cfg.threads))
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     timings: dict[str, float] = {}
@@ -139,6 +128,19 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     test_root = generate(out / "data" / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
                          [*gen.common_overrides, *gen.test.overrides])
     timings["generation"] = time.monotonic() - start
+
+    # Imported after generation (which runs in subprocesses) so that they cost nothing if it fails.
+    import torch
+    from hydra import compose
+
+    from evaluation.overlays import write_gallery
+    from evaluation.plots import plot_pr_curve
+    from training.checkpoint import build_model_from_checkpoint
+    from training.data import TowelDataset
+    from training.inference import GraspPointDetector
+    from training.train import run as train_run
+
+    torch.set_num_threads(int(cfg.threads))
 
     t = time.monotonic()
     run_dir = out / "train"

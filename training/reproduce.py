@@ -5,8 +5,9 @@ then ViCoS fine-tuning; finished runs in ``runs_root`` are reused, interrupted o
 resume), predicts on the test split and its novel-object subsets at the training
 resolution, evaluates with the evaluation package (768x768, tau 20/10/5 px) and writes
 the tables as Markdown, CSV and LaTeX. ``dry_run=true`` only prints the plan and builds
-the tables from the runs that already exist; ``checkpoints`` maps a row to an existing
-checkpoint to use instead of training it.
+the tables from the runs that already exist; ``checkpoints`` maps a row's run name
+(finetune_vicos, no_uncertainty, shared_head, no_angle, rgb_only, no_pretrain,
+no_pretrain_rgb) to an existing checkpoint to use instead of training it.
 """
 
 from __future__ import annotations
@@ -155,13 +156,14 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     dataset_root, runs_root, out = Path(cfg.dataset_root), Path(cfg.runs_root), Path(cfg.out)
     check_dataset(dataset_root)
     checkpoints = OmegaConf.to_container(cfg.checkpoints, resolve=True) or {}
-    unknown = set(checkpoints) - {r.name for r in TABLES[cfg.table]}
+    unknown = set(checkpoints) - {r.run_name for r in TABLES[cfg.table]}
     if unknown:
-        raise KeyError(f"checkpoints: unknown row(s) {sorted(unknown)}; rows: {[r.name for r in TABLES[cfg.table]]}")
+        raise KeyError(f"checkpoints: unknown row(s) {sorted(unknown)}; rows of {cfg.table}: "
+                       f"{[r.run_name for r in TABLES[cfg.table]]}")
     plan: list[dict[str, Any]] = []
     results: dict[str, dict[str, dict[str, Any]]] = {}
     for row in TABLES[cfg.table]:
-        checkpoint = Path(checkpoints[row.name]) if row.name in checkpoints else None
+        checkpoint = Path(checkpoints[row.run_name]) if row.run_name in checkpoints else None
         if checkpoint is None:
             stages = plan_row(row, runs_root, dataset_root, list(cfg.train_overrides))
             for run_dir, overrides in stages:
