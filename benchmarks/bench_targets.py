@@ -25,6 +25,7 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from training import targets as targets_module  # noqa: E402
 from training.targets import make_targets  # noqa: E402
 
 
@@ -107,10 +108,21 @@ def main() -> None:
             fast_ms, fast_cpu = median_ms(lambda: make_targets(corners, angles, size, size), args.repeats)
             naive_ms, naive_cpu = median_ms(lambda: naive_targets(corners, angles, size, size),
                                             max(args.repeats // 5, 5))
+            if threads == 1:
+                fast_cpu_1 = fast_cpu
             verdict = "OK" if fast_ms <= 5.0 else "over the 5 ms target"
             print(f"  threads={threads}: make_targets wall {fast_ms:7.2f} ms ({verdict}), CPU {fast_cpu:7.2f} ms; "
                   f"naive reference wall {naive_ms:7.2f} ms, CPU {naive_cpu:7.2f} ms; "
                   f"speed-up x{naive_ms / fast_ms:.1f} (wall), x{naive_cpu / fast_cpu:.1f} (CPU)")
+        torch.set_num_threads(1)
+        table = torch.stack([corners[:, 0], corners[:, 1], torch.sin(angles), torch.cos(angles)])
+        planes = list(torch.empty(4, size * size))
+        runs_ms = median_ms(lambda: targets_module._nearest_by_row_runs(corners, table, size, size, planes),
+                            args.repeats)[1]
+        weights_ms = median_ms(lambda: targets_module._direction_weight(corners, size, size, 30, 5), args.repeats)[1]
+        print(f"  parts (1 thread, CPU): nearest-corner runs + 4-plane gather {runs_ms:.2f} ms, boxes and weights "
+              f"{weights_ms:.2f} ms, the rest (direction channels, checks) "
+              f"{max(fast_cpu_1 - runs_ms - weights_ms, 0.0):.2f} ms")
         torch.set_num_threads(default_threads)
 
 

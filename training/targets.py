@@ -77,20 +77,27 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     grid = _pixel_grid(height, width, device)  # (3, HW): x, y, 1
     pixels = height * width
     table = torch.stack([corners_xy[:, 0], corners_xy[:, 1], torch.sin(angles), torch.cos(angles)])  # (4, N)
-    if count == 1:
-        gathered = table.expand(4, pixels)
-    else:
-        gathered = _nearest_by_row_runs(corners_xy, table, height, width)
-        if gathered is None:  # float rounding at a triple point broke a row's partition: exact fallback
-            gathered = _nearest_by_one_hot(corners_xy, table, grid, height, width)
+    # The four per-pixel planes of the nearest corner (x, y, sin, cos) are written straight
+    # into the output buffers: x, y into the direction buffer (turned into the unit vector
+    # in place), sin, cos into the orientation buffer.
     direction = torch.empty((3, pixels), device=device)
-    delta = torch.sub(gathered[:2], grid[:2], out=direction[:2])  # (2, HW) pixels, normalised in place below
+    orientation = torch.empty((2, pixels), device=device)
+    planes = [direction[0], direction[1], orientation[0], orientation[1]]
+    if count == 1:
+        for plane, value in zip(planes, table[:, 0]):
+            plane.fill_(value)
+    elif not _nearest_by_row_runs(corners_xy, table, height, width, planes):
+        # float rounding at a triple point broke a row's partition: exact brute-force fallback
+        gathered = _nearest_by_one_hot(corners_xy, table, grid, height, width)
+        for plane, values in zip(planes, gathered):
+            plane.copy_(values)
+    delta = direction[:2].sub_(grid[:2])  # (2, HW) pixels, normalised in place below
     distance = delta[0] * delta[0]
     distance.addcmul_(delta[1], delta[1]).sqrt_()
     delta.mul_(distance.clamp_min(1e-6).reciprocal_())  # at R = 0 the delta is 0, so the vector is (0, 0)
     torch.log10(distance.add_(1.0), out=direction[2])
     direction = direction.view(3, height, width)
-    orientation = gathered[2:4].reshape(2, height, width)
+    orientation = orientation.view(2, height, width)
 
     weight, box_union = _direction_weight(corners_xy, height, width, box_size, hole_size)
     return {
@@ -101,17 +108,18 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     }
 
 
-def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: int,
-                         width: int) -> torch.Tensor | None:
-    """(4, H*W) x, y, sin, cos of each pixel's nearest corner, built from per-row runs.
+def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: int, width: int,
+                         planes: list[torch.Tensor]) -> bool:
+    """Fill ``planes`` (4 tensors of H*W) with x, y, sin, cos of each pixel's nearest corner.
 
     Voronoi cells are convex, so in every image row each corner owns one run of pixels.
     With s_k(x) = |c_k|^2 - 2 c_k.p (|p|^2 is common to all corners), corner k beats j on
     one side of a single crossing x = t_jk per row, computed once per pair in float64, so
     neighbouring runs share their end exactly. The first integer pixel of the right-hand run
     is ceil(t) or floor(t) + 1, whichever gives an exact tie to the lower corner index.
-    Run lengths then feed one ``repeat_interleave`` that writes the four planes: the only
-    full-image pass. Returns None if rounding made a row's runs not sum to the width.
+    Run lengths give one pixel -> run index map (``repeat_interleave``), and four
+    ``index_select`` calls write the planes: the only full-image passes. Returns False
+    (planes untouched) if rounding made a row's runs not sum to the width.
     """
     count = corners_xy.shape[0]
     c = corners_xy.to(torch.float64)
@@ -135,11 +143,14 @@ def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: 
     stop = torch.where(loses_row.any(dim=2), torch.zeros_like(stop), stop)
     lengths = (stop - start).clamp_min(0.0).long()  # (H, N)
     if not bool((lengths.sum(dim=1) == width).all()):
-        return None
+        return False
     order = torch.argsort(start, dim=1, stable=True)  # runs left to right (empty runs add nothing)
     run_values = table[:, order].reshape(4, height * count)
-    return torch.repeat_interleave(run_values, lengths.gather(1, order).reshape(-1), dim=1,
-                                   output_size=height * width)
+    run_of_pixel = torch.repeat_interleave(torch.arange(height * count, device=c.device),
+                                           lengths.gather(1, order).reshape(-1), output_size=height * width)
+    for plane, values in zip(planes, run_values):
+        torch.index_select(values, 0, run_of_pixel, out=plane)
+    return True
 
 
 def _nearest_by_one_hot(corners_xy: torch.Tensor, table: torch.Tensor, grid: torch.Tensor, height: int,

@@ -168,9 +168,9 @@ def test_row_runs_agree_with_brute_force_including_ties_and_shared_columns(seed)
     corners[2] = corners[3] + torch.tensor([0.5, -7.25])
     table = torch.stack([corners[:, 0], corners[:, 1], torch.rand(6, generator=generator),
                          torch.rand(6, generator=generator)])
-    runs = _nearest_by_row_runs(corners, table, 37, 41)
+    runs = torch.empty(4, 37 * 41)
+    assert _nearest_by_row_runs(corners, table, 37, 41, list(runs))
     brute = _nearest_by_one_hot(corners, table, _pixel_grid(37, 41, torch.device("cpu")), 37, 41)
-    assert runs is not None
     assert torch.equal(runs, brute)
 
 
