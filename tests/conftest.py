@@ -10,6 +10,7 @@ For other variants call ``fixtures.vicos_tree.build_vicos_tree(tmp_path, ...)``.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -25,10 +26,8 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 # Triton (pulled in by torch._dynamo, e.g. via torchvision.ops) segfaults when its bundled
 # LLVM loads after Mesa's EGL driver has made a GL context current; loading it first is
 # safe. Only a process that renders and then trains hits this, which the test session does.
-try:
+with contextlib.suppress(ImportError):  # torch is optional for the simgen and evaluation tests
     import torch._dynamo  # noqa: F401
-except ImportError:  # torch is optional for the simgen and evaluation tests
-    pass
 
 # Make ``fixtures`` importable from any test under any --import-mode (prepend mode does
 # this by itself; importlib mode does not).
