@@ -29,18 +29,6 @@ CATEGORY = {"id": 1, "name": "towel_corner", "supercategory": "cloth",
 DEFAULT_BBOX_SIZE_PX = 20.0
 
 
-def _image_size(path: Path) -> tuple[int, int]:
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with Image.open(path) as im:
-            return im.size
-    except FileNotFoundError:
-        raise DatasetError(path, "image file not found") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise DatasetError(path, f"unreadable image ({exc})") from None
-
-
 def to_coco(dataset: Dataset | str | Path, bbox_size: float = DEFAULT_BBOX_SIZE_PX) -> dict[str, Any]:
     """A COCO keypoints dict for every sample of ``dataset`` (image sizes from headers)."""
     if not isinstance(dataset, Dataset):
@@ -48,7 +36,7 @@ def to_coco(dataset: Dataset | str | Path, bbox_size: float = DEFAULT_BBOX_SIZE_
     images, annotations = [], []
     half = bbox_size / 2.0
     for image_id, sample in enumerate(dataset, start=1):
-        width, height = _image_size(sample.rgb_path)
+        width, height = sample.read_image_size()
         image: dict[str, Any] = {"id": image_id, "file_name": sample.key, "width": width, "height": height,
                                  "tags": dict(sample.tags)}
         if sample.surface_pitch is not None:

@@ -75,6 +75,10 @@ class Sample:
         """(N,) angle-of-approach theta in radians (ViCoS convention)."""
         return approach_angle(self.points) if len(self.points) else np.zeros(0)
 
+    def read_image_size(self) -> tuple[int, int]:
+        """(width, height) of the RGB image, read from its header."""
+        return read_image_size(self.rgb_path)
+
     def load_rgb(self) -> np.ndarray:
         return load_rgb(self.rgb_path)
 
@@ -136,6 +140,20 @@ def load_rgb(path: str | Path, mode: str = "RGB") -> np.ndarray:
     except FileNotFoundError:
         raise DatasetError(path, "image file not found") from None
     except (UnidentifiedImageError, OSError, SyntaxError) as exc:
+        raise DatasetError(path, f"unreadable image ({exc})") from None
+
+
+def read_image_size(path: str | Path) -> tuple[int, int]:
+    """(width, height) from the image header, without decoding the pixels."""
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    try:
+        with Image.open(path) as im:
+            return im.size
+    except FileNotFoundError:
+        raise DatasetError(path, "image file not found") from None
+    except (UnidentifiedImageError, OSError) as exc:
         raise DatasetError(path, f"unreadable image ({exc})") from None
 
 

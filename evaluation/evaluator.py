@@ -27,6 +27,7 @@ import numpy as np
 from dataset_contract.angles import angle_difference_deg, approach_angle
 from dataset_contract.errors import DatasetError
 from dataset_contract.predictions import ImagePrediction
+from dataset_contract.reader import read_image_size
 from dataset_contract.tags import STANDARD_TAGS
 from evaluation.matching import greedy_rank_flags, greedy_score_matching, match_one_to_one, pairwise_distances
 from evaluation.metrics import (
@@ -58,17 +59,6 @@ class _ImageRecord:
     pred_theta: np.ndarray | None  # (P,) radians
 
 
-def _read_image_size(path: Path) -> tuple[int, int]:
-    """(width, height) from the image header, without decoding the pixels."""
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with Image.open(path) as im:
-            return im.size
-    except FileNotFoundError:
-        raise DatasetError(path, "image file not found (needed for its size)") from None
-    except (UnidentifiedImageError, OSError) as exc:
-        raise DatasetError(path, f"unreadable image ({exc})") from None
 
 
 def _ground_truth(sample: Any) -> tuple[str, np.ndarray, dict[str, str], tuple[int, int] | None, Path | None]:
@@ -149,7 +139,7 @@ class CornerEvaluator:
         if image_size is not None:
             size = tuple(image_size)
         if size is None and self.eval_size is not None and rgb_path is not None:
-            size = _read_image_size(rgb_path)
+            size = read_image_size(rgb_path)
         if prediction is None:
             self._missing_predictions += 1
             prediction = ImagePrediction(points=np.zeros((0, 2)), scores=np.zeros(0))

@@ -71,11 +71,6 @@ def _evenly(count: int | None, total: int) -> set[int]:
     return {int(round(i)) for i in np.linspace(0, total - 1, max(count, 1))}
 
 
-def _image_size(path) -> tuple[int, int]:
-    from PIL import Image
-
-    with Image.open(path) as im:
-        return im.size
 
 
 def collect_stats(dataset: Dataset, name: str, max_images: int | None = None) -> DatasetStats:
@@ -92,7 +87,7 @@ def collect_stats(dataset: Dataset, name: str, max_images: int | None = None) ->
         if i not in read:
             continue
         stats.images_read += 1
-        width, height = _image_size(sample.rgb_path)
+        width, height = sample.read_image_size()
         stats.image_sizes[f"{width}x{height}"] += 1
         if sample.mask_path.exists():
             mask = load_rgb(sample.mask_path, mode="L") > 0
