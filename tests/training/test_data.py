@@ -167,3 +167,19 @@ def test_geometric_augmentation_moves_labels_with_the_pixels(tmp_path):
         if params["transpose"]:
             dx, dy = dy, dx
         np.testing.assert_allclose(out_theta[0], np.arctan2(dx, dy))
+
+
+def test_hue_rotation_and_blur_behave():
+    from training.data.augmentation import gaussian_blur, rotate_hue
+
+    image = torch.rand(3, 20, 24)
+    grey = torch.full((3, 5, 5), 0.4)
+    torch.testing.assert_close(rotate_hue(grey, 0.27), grey, atol=1e-6, rtol=0)  # greys have no hue
+    torch.testing.assert_close(rotate_hue(image, 0.0), image, atol=1e-6, rtol=0)
+    torch.testing.assert_close(rotate_hue(rotate_hue(image, 0.2), -0.2), image, atol=1e-5, rtol=0)
+    red = torch.zeros(3, 1, 1)
+    red[0] = 0.8
+    assert rotate_hue(red, 1 / 3)[1, 0, 0] > rotate_hue(red, 1 / 3)[0, 0, 0]  # a third of a turn: red -> green
+    blurred = gaussian_blur(image, 1.5)
+    assert blurred.shape == image.shape and blurred.std() < image.std()
+    torch.testing.assert_close(blurred.mean(), image.mean(), atol=0.02, rtol=0)
