@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import math
 
+import numpy as np
 import torch
 from torchvision.transforms.v2 import functional as F
 
@@ -46,16 +47,15 @@ def rotate_hue(image: torch.Tensor, shift: float) -> torch.Tensor:
 
 
 def gaussian_blur(image: torch.Tensor, sigma: float) -> torch.Tensor:
-    """Separable Gaussian blur of (3, H, W), radius ceil(3 sigma), reflected borders."""
+    """Gaussian blur of (3, H, W), radius ceil(3 sigma), reflected borders (OpenCV's
+    separable filter: ~10x faster on CPU than a depthwise torch convolution)."""
+    import cv2
+
     radius = max(1, int(math.ceil(3.0 * sigma)))
-    offsets = torch.arange(-radius, radius + 1, dtype=image.dtype)
-    kernel = torch.exp(-0.5 * (offsets / sigma) ** 2)
-    kernel = kernel / kernel.sum()
-    channels = image.shape[0]
-    padded = torch.nn.functional.pad(image[None], (radius, radius, radius, radius), mode="reflect")
-    out = torch.nn.functional.conv2d(padded, kernel.view(1, 1, 1, -1).repeat(channels, 1, 1, 1), groups=channels)
-    out = torch.nn.functional.conv2d(out, kernel.view(1, 1, -1, 1).repeat(channels, 1, 1, 1), groups=channels)
-    return out[0]
+    pixels = np.ascontiguousarray(image.permute(1, 2, 0).numpy(), dtype=np.float32)
+    blurred = cv2.GaussianBlur(pixels, (2 * radius + 1, 2 * radius + 1), sigmaX=sigma, sigmaY=sigma,
+                               borderType=cv2.BORDER_REFLECT_101)
+    return torch.from_numpy(blurred.reshape(pixels.shape)).permute(2, 0, 1).to(image.dtype)
 
 
 def _uniform(generator: torch.Generator, low: float, high: float) -> float:
@@ -139,7 +139,7 @@ class GeometricAugmentation:
 
     def apply(self, rgb, depth, corners, angles, params: dict[str, bool]):
         """rgb (H, W, 3), depth (H, W) or None, corners (N, 2), angles (N,) -> transformed copies."""
-        import numpy as np
+
 
         height, width = rgb.shape[:2]
         corners = np.array(corners, dtype=np.float64).reshape(-1, 2)
