@@ -285,6 +285,8 @@ class Trainer:
         if self.finished or self.step >= self.total_steps:
             self.finished = True
             return self.metrics
+        if self.max_minutes is not None and self.elapsed_seconds >= 60 * self.max_minutes:
+            return self.metrics  # the time budget of this run is spent (raise max_minutes to continue)
         self.run_dir.mkdir(parents=True, exist_ok=True)
         segment_start, segment_base = time.monotonic(), self.elapsed_seconds
         stopped = False

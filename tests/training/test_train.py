@@ -116,7 +116,10 @@ def test_time_budget_stops_and_resumes(tmp_path, shapes_root):
     again = make_trainer(tmp_path / "run", shapes_root, epochs=50, max_minutes=1e-6)
     assert again.step == 1
     again.fit()
-    assert again.step == 2
+    assert again.step == 1  # budget spent: a rerun does not train
+    more = make_trainer(tmp_path / "run", shapes_root, epochs=50, max_minutes=1.0, max_steps=3)
+    more.fit()
+    assert more.step == 3 and more.elapsed_seconds > trainer.elapsed_seconds
 
 
 @pytest.mark.slow
