@@ -35,19 +35,24 @@ def draw_clutter(rng: np.random.Generator, cfg: ClutterConfig, textures: Texture
     return out
 
 
-def place_clutter(rng: np.random.Generator, scene: Scene) -> list[dict]:
-    """Drop each object just above its spot: on a random towel vertex, or on free table
-    next to the towel. Objects with no free spot stay parked (and are reported as such)."""
+def place_clutter(rng: np.random.Generator, scene: Scene, on_corner_fraction: float = 0.0) -> list[dict]:
+    """Drop each object just above its spot: on a random towel vertex (near a corner for
+    ``on_corner_fraction`` of them, so clutter hides corners as in the real dataset), or on
+    free table next to the towel. Objects with no free spot stay parked (and are reported)."""
     pos = scene.cloth.positions(scene.data)
     centre = pos[:, :2].mean(0)
     half = np.asarray(scene.spec.table_half_size_m) - 0.08
     placed: list[tuple[np.ndarray, float]] = []
     report = []
+    corners = [c for c, _, _ in scene.cloth.corner_vertices()]
     for k, obj in enumerate(scene.spec.clutter):
         r = obj.footprint_radius()
         spot = None
+        near_corner = obj.on_towel and rng.random() < on_corner_fraction
         for _ in range(30):
-            if obj.on_towel:
+            if near_corner:
+                xy = pos[corners[rng.integers(4)], :2] + rng.uniform(-0.6, 0.6, 2) * r
+            elif obj.on_towel:
                 xy = pos[rng.integers(len(pos)), :2] + rng.uniform(-0.01, 0.01, 2)
             else:
                 ang, dist = rng.uniform(0, 2 * np.pi), rng.uniform(0.12, 0.32)
@@ -68,5 +73,6 @@ def place_clutter(rng: np.random.Generator, scene: Scene) -> list[dict]:
         quat = np.array([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)])
         scene.place_clutter(k, np.array([spot[0], spot[1], z]), quat)
         placed.append((spot, r))
-        report.append(dict(obj.as_meta(), placed=True, xy_m=spot.tolist(), on_towel_actual=bool(near.any())))
+        report.append(dict(obj.as_meta(), placed=True, xy_m=spot.tolist(), on_towel_actual=bool(near.any()),
+                           near_corner=bool(near_corner)))
     return report

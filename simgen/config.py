@@ -36,7 +36,7 @@ class TowelConfig:
     thickness_m: float = 2.3e-4
     poisson: float = 0.3
     damping: float = 0.01
-    yield_range: Range = (0.002, 0.006)           # bending plasticity: keeps folds instead of springing back
+    yield_range: Range = (0.0008, 0.003)          # bending plasticity: keeps folds and tucks instead of springing back
     friction_range: Range = (0.5, 1.0)
     radius_m: float = 0.003                       # collision radius of the cloth surface
     selfcollide: str = "auto"
@@ -54,6 +54,7 @@ class ClutterConfig:
     probability: float = 0.5                      # fraction of samples with clutter (the real set: half)
     count_range: tuple[int, int] = (1, 5)
     on_towel_fraction: float = 0.5                # fraction of objects dropped onto the towel
+    on_corner_fraction: float = 0.3               # of those, the fraction put near a towel corner
     kinds: tuple[str, ...] = ("box", "sphere", "cylinder", "capsule", "ellipsoid", "mug", "bottle", "can",
                               "carton")
     mass_range_kg: Range = (0.03, 0.15)            # light objects: cloth vertices weigh ~0.3 g
@@ -92,6 +93,11 @@ class SettleConfig:
     hold_time_s: float = 0.1                      # ... in two consecutive windows of this length = settled
     max_time_s: float = 6.0                       # simulated-time budget for the whole sequence
     clutter_max_time_s: float = 1.5               # extra budget after clutter is placed
+    # dynamic relaxation: once every action is done, vertex damping rises to this rate (1/s);
+    # damping changes the path to rest, not where the towel comes to rest
+    relax_damping_per_s: float = 8.0
+    clutter_solver: str = "Newton"                # Newton | CG (crumple.physics), for the clutter phase
+    clutter_tolerance: float = 1e-6
     explode_speed_m_s: float = 25.0
     penetration_tolerance_m: float = 0.006
 
@@ -108,8 +114,9 @@ class CrumpleConfig:
     air_force_count_range: tuple[int, int] = (0, 3)
     air_force_weight_range: Range = (0.2, 0.8)    # in multiples of the towel weight, for 0.05-0.1 s
     action_count_range: tuple[int, int] = (1, 3)  # crumple mode: grasp actions after landing
-    action_kinds: tuple[str, ...] = ("drag", "lift", "push")
+    action_kinds: tuple[str, ...] = ("drag", "lift", "push", "tuck")  # tuck: a corner folded under
     fold_count_range: tuple[int, int] = (1, 2)
+    fold_fraction_range: Range = (0.35, 0.75)     # fold line position; > 0.5 lays the flap over the far corners
     hang_time_range_s: Range = (0.6, 1.2)
     grasp_frequency_rad_s: float = 12.0           # PD natural frequency relative to the towel mass
     grasp_force_cap_weights: float = 4.0          # force cap in multiples of the towel's weight

@@ -27,6 +27,11 @@ from simgen.config import CrumpleConfig
 CRUMPLE_MODES = ("flat", "drop", "hang_drop", "crumple", "fold")
 
 
+def _smoothstep(x: float) -> float:
+    x = float(np.clip(x, 0.0, 1.0))
+    return x * x * (3.0 - 2.0 * x)
+
+
 @dataclass
 class Push:
     """A constant force on a patch for a short time (in-air randomisation)."""
@@ -66,7 +71,10 @@ class Grasp:
         base = self.origin[hand]
         if self.hold_only:
             return base + self.swing[None] * np.sin(2 * np.pi * self.swing_hz * (t - self.start))
-        offset = self.moves[hand] * (1 - np.cos(np.pi * s)) / 2 + np.array([0, 0, self.lift * np.sin(np.pi * s)])
+        # up (first 30 %), across (20-80 %), down (last 30 %): lifting before moving makes the
+        # hand raise a flap instead of dragging the whole towel over the table
+        up = _smoothstep(s / 0.3) - _smoothstep((s - 0.7) / 0.3)
+        offset = self.moves[hand] * _smoothstep((s - 0.2) / 0.6) + np.array([0.0, 0.0, self.lift * up])
         return base + offset[None]
 
     def as_meta(self) -> dict:
@@ -140,12 +148,14 @@ def ground_actions(rng: np.random.Generator, cloth: ClothHandle, positions: np.n
             actions.append(_single_grasp(rng, cloth, positions, kind, t))
             t = actions[-1].end + rng.uniform(0.05, 0.2)
     elif mode == "fold":
-        actions.append(fold_action(rng, cloth, positions, int(rng.integers(2)), t))
+        actions.append(fold_action(rng, cloth, positions, int(rng.integers(2)), t, cfg.fold_fraction_range))
     return actions
 
 
 def _single_grasp(rng, cloth: ClothHandle, positions: np.ndarray, kind: str, start: float) -> Grasp:
     corners = [c for c, _, _ in cloth.corner_vertices()]
+    if kind == "tuck":
+        return _tuck(rng, cloth, positions, start)
     boundary = cloth.boundary_vertices()
     v = corners[rng.integers(4)] if rng.random() < 0.5 else boundary[rng.integers(len(boundary))]
     size = float(min(cloth.params.size_m))
@@ -161,8 +171,27 @@ def _single_grasp(rng, cloth: ClothHandle, positions: np.ndarray, kind: str, sta
     return Grasp(kind, [cloth.patch(v)], start, rng.uniform(0.4, 0.7), [move], lift)
 
 
+def _tuck(rng, cloth: ClothHandle, positions: np.ndarray, start: float) -> Grasp:
+    """Tuck a corner under: lift the cloth a few grid steps in from a corner until the corner
+    dangles, move the grip inwards over where the corner hangs, and lower it on top."""
+    nx, ny = cloth.grid
+    ci = int(rng.integers(4))
+    cx, cy = ((0, 0), (nx - 1, 0), (nx - 1, ny - 1), (0, ny - 1))[ci]
+    k = int(rng.integers(2, max(3, min(nx, ny) // 3 + 1)))
+    dx, dy = (1 if cx == 0 else -1), (1 if cy == 0 else -1)
+    style = rng.integers(3)
+    ix, iy = (cx + dx * k, cy + dy * k) if style == 0 else ((cx + dx * k, cy) if style == 1 else (cx, cy + dy * k))
+    grip = cloth.vertex(ix, iy)
+    inward = positions[grip] - positions[cloth.vertex(cx, cy)]
+    inward[2] = 0.0
+    reach = float(np.linalg.norm(inward))
+    move = inward / max(reach, 1e-9) * reach * rng.uniform(0.4, 0.9)
+    lift = 1.2 * reach + 0.03
+    return Grasp("tuck", [cloth.patch(grip)], start, rng.uniform(0.6, 0.8), [move], lift)
+
+
 def fold_action(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndarray, axis: int,
-                start: float) -> Grasp:
+                start: float, fraction_range: tuple[float, float] = (0.35, 0.75)) -> Grasp:
     """Two hands take the far edge of one side of the towel's ``axis`` and lay it over the fold line.
 
     Planned from the current positions (N, 3), so a second fold acts on the folded towel.
@@ -183,11 +212,11 @@ def fold_action(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndar
     band = np.where(s < s.min() + 0.6 * cloth.params.spacing_m[axis] + 0.01)[0]
     hands = [band[np.argmin(r[band])], band[np.argmax(r[band])]]
     length = s.max() - s.min()
-    fold_at = s.min() + rng.uniform(0.35, 0.6) * length
+    fold_at = s.min() + rng.uniform(*fraction_range) * length
     moves = []
     for v in hands:
         d = 2.0 * (fold_at - s[v])
         moves.append(np.r_[d * direction, 0.0])
-    lift = 0.5 * float(np.max([np.linalg.norm(m) for m in moves])) * 0.6 + 0.02
+    lift = 0.5 * float(np.max([np.linalg.norm(m) for m in moves])) + 0.02
     return Grasp(f"fold_{'xy'[axis]}", [cloth.patch(v) for v in hands], start, rng.uniform(0.6, 0.8),
                  moves, lift)

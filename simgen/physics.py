@@ -72,6 +72,7 @@ class CrumpleSimulation:
         landed = mode == "flat"
         planned = mode == "flat"
         record = [p.as_meta() for p in pushes] + [g.as_meta() for g in grasps]
+        relaxing = False
         try:
             while True:
                 t = self.data.time
@@ -88,13 +89,17 @@ class CrumpleSimulation:
                     folds_done += sum(g.kind.startswith("fold") for g in new)
                 if planned and folds_done < folds_total and all(g.end + 0.3 < t for g in grasps):
                     axis = 1 - int(grasps[-1].kind.endswith("y")) if grasps else 0
-                    new = [fold_action(rng, self.cloth, self.cloth.positions(self.data), axis, t + 0.05)]
+                    new = [fold_action(rng, self.cloth, self.cloth.positions(self.data), axis, t + 0.05,
+                                       cfg.fold_fraction_range)]
                     grasps += new
                     record += [g.as_meta() for g in new]
                     folds_done += 1
                 active = self._apply_forces(t, pushes, grasps)
-                if planned and not active and folds_done >= folds_total \
-                        and all(g.end + 0.1 < t for g in grasps) and self._settled():
+                done = planned and not active and folds_done >= folds_total and all(g.end < t for g in grasps)
+                if done and not relaxing:
+                    self._relax()
+                    relaxing = True
+                if done and all(g.end + 0.1 < t for g in grasps) and self._settled():
                     break
                 self._step()
         except _Unstable as err:
@@ -105,10 +110,11 @@ class CrumpleSimulation:
     def settle_clutter(self) -> str | None:
         """Step after clutter was placed until everything rests; returns a rejection reason or None."""
         self._still, self._snapshot = 0, None
-        # heavy objects (up to ~1000x a cloth vertex's mass) resting on the cloth make CG jitter;
-        # Newton resolves such mass ratios, and this phase is short
-        self.model.opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
-        self.model.opt.iterations = max(self.model.opt.iterations, 50)
+        if self.cfg.settle.clutter_solver == "Newton":
+            # objects up to ~500x a cloth vertex's mass resting on the cloth: Newton copes with
+            # such mass ratios better than a short CG solve
+            self.model.opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
+            self.model.opt.tolerance = self.cfg.settle.clutter_tolerance
         t_end = self.data.time + self.cfg.settle.clutter_max_time_s
         try:
             mujoco.mj_forward(self.model, self.data)
@@ -152,6 +158,13 @@ class CrumpleSimulation:
                     force *= cap / total
                 d.xfrc_applied[bodies[patch], :3] += force
         return active
+
+    def _relax(self) -> None:
+        """Raise the cloth's vertex damping for the settling phase (see SettleConfig)."""
+        rate = self.cfg.settle.relax_damping_per_s
+        masses = self.model.body_mass[self.cloth.bodies]
+        current = self.model.dof_damping[self.cloth.dof_index]
+        self.model.dof_damping[self.cloth.dof_index] = np.maximum(current, (masses * rate)[:, None])
 
     def _step(self) -> None:
         mujoco.mj_step(self.model, self.data)

@@ -121,7 +121,7 @@ class TowelSampler:
             lap("simulate")
             return SampleOutcome.rejected(result.reason, meta, timing)
         if scene_spec.clutter:
-            meta["clutter"] = place_clutter(streams["placement"], scene)
+            meta["clutter"] = place_clutter(streams["placement"], scene, self.scene.clutter.on_corner_fraction)
             reason = sim.settle_clutter()
             meta["crumple"].update(steps=sim.steps, sim_time_s=float(scene.data.time))
             if reason is not None:

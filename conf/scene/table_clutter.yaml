@@ -6,6 +6,7 @@ clutter:
   probability: 0.5
   count_range: [1, 5]
   on_towel_fraction: 0.5
+  on_corner_fraction: 0.3         # of the objects on the towel, those put near a corner
   kinds: [box, sphere, cylinder, capsule, ellipsoid, mug, bottle, can, carton]
   mass_range_kg: [0.03, 0.15]
   scale_range: [0.8, 1.25]

@@ -8,7 +8,7 @@ young_range_pa: [4.0e7, 1.6e8]    # log-uniform
 thickness_m: 2.3e-4
 poisson: 0.3
 damping: 0.01
-yield_range: [0.002, 0.006]       # bending plasticity: folds stay folded
+yield_range: [0.0008, 0.003]      # bending plasticity: folds and tucks stay
 friction_range: [0.5, 1.0]
 radius_m: 0.003
 selfcollide: auto
