@@ -74,7 +74,8 @@ def median_time(fn, repeats: int, warmup: int = 2) -> float:
     return statistics.median(times)
 
 
-def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: int) -> dict[str, float]:
+def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: int, rounds: int = 3
+                   ) -> dict[str, float]:
     from training.data import PaperAugmentation, TowelDataset, build_loader
     from training.localization import build_localizer
     from training.losses import CeDiRNetLoss
@@ -100,7 +101,7 @@ def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: in
         loss.backward()
         optimizer.step()
 
-    bare = median_time(bare_step, repeats=steps)
+    median_time(bare_step, repeats=3)  # warm-up; the figures come from the rounds below
 
     # The data pipeline alone.
     loader, sampler = build_loader(dataset(), batch, shuffle=True, num_workers=workers)
@@ -124,14 +125,20 @@ def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: in
                        num_workers=workers, device="cpu", max_steps=max_steps, checkpoint_every_steps=0,
                        log_every_steps=20, image_log_every_steps=0, progress=True)
 
+    # Alternate bare and loop segments (the machine is shared: interleaving makes the
+    # ratio robust to load that changes over the run); medians of per-step times.
     warm = trainer(workdir / "run", max_steps=3)
     warm.fit()
-    loop = trainer(workdir / "run", max_steps=3 + steps)  # resumes after the warm-up steps
-    start = time.perf_counter()
-    loop.fit()
-    loop_per_step = (time.perf_counter() - start - _save_cost(loop)) / steps
-    return {"bare_step_s": bare, "loop_step_s": loop_per_step, "data_batches_per_s": data_batches_per_s,
-            "consumed_batches_per_s": 1.0 / bare}
+    done, bare_times, loop_times = 3, [], []
+    for _ in range(rounds):
+        bare_times.append(median_time(bare_step, repeats=steps, warmup=1))
+        segment = trainer(workdir / "run", max_steps=done + steps)  # resumes where the last segment stopped
+        start = time.perf_counter()
+        segment.fit()
+        loop_times.append((time.perf_counter() - start - _save_cost(segment)) / steps)
+        done += steps
+    return {"bare_step_s": statistics.median(bare_times), "loop_step_s": statistics.median(loop_times),
+            "data_batches_per_s": data_batches_per_s, "consumed_batches_per_s": 1.0 / statistics.median(bare_times)}
 
 
 def _save_cost(trainer) -> float:
@@ -163,10 +170,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats (smoke run)")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's choice)")
     parser.add_argument("--skip-paper-inference", action="store_true")
     args = parser.parse_args()
-    steps = 10 if args.quick else 30
-    torch.set_num_threads(max(1, torch.get_num_threads()))
+    steps = 8 if args.quick else 20
+    if args.threads:
+        torch.set_num_threads(args.threads)
     with tempfile.TemporaryDirectory() as tmp:
         t = bench_training(Path(tmp), steps=steps, size=256, batch=4, workers=args.workers)
     overhead = t["loop_step_s"] / t["bare_step_s"] - 1
