@@ -161,7 +161,7 @@ class TowelDataset(Dataset):
             rgb, depth, corners, angles = self.geometric(rgb, depth, corners, angles,
                                                          sample_generator(self.seed, epoch, index, "geometric"))
         if self.augmentation is not None:
-            image = torch.from_numpy(rgb).permute(2, 0, 1).float().div_(255.0)
+            image = torch.from_numpy(np.array(rgb, dtype=np.uint8)).permute(2, 0, 1).float().div_(255.0)
             image = self.augmentation(image, sample_generator(self.seed, epoch, index))
             network_input = to_input_tensor(image, depth)
         else:
