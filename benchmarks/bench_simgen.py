@@ -99,12 +99,10 @@ def main() -> None:
     tp1, tpn = n / one["wall"], n / wall_many
     print(f"  throughput 1 worker : {tp1:.3f} samples/s")
     cpu_many = sum(r["cpu"] for r in many) / n
-    print(f"  throughput {a.workers} workers: {tpn:.3f} samples/s   ratio {tpn / tp1:.2f}x (wall clock)")
-    # On a machine shared with other jobs the wall-clock ratio measures the contention, not the
-    # generator; the CPU-bound ratio is what the workers reach with their cores to themselves
-    # (they share nothing but the output folder).
-    print(f"  CPU/sample with {a.workers} workers: {cpu_many:.3f} s -> CPU-bound ratio "
-          f"{a.workers * (one['cpu'] / n) / cpu_many:.2f}x")
+    print(f"  throughput {a.workers} workers: {tpn:.3f} samples/s   ratio {tpn / tp1:.2f}x (wall clock; "
+          f"CPU/sample {cpu_many:.3f} s)")
+    # On a machine shared with other jobs the wall-clock ratio measures the contention too, so
+    # the load is printed: the ratio is meaningful when the load is below the core count.
     print(f"  machine load while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

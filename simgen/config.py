@@ -80,6 +80,7 @@ class PhysicsConfig:
     timestep_s: float = 0.005
     solver: str = "CG"                            # CG | Newton (PGS is not supported with flex)
     iterations: int = 60
+    motion_iterations: int = 60                   # CG iterations while falling / grasping (settling uses `iterations`)
     tolerance: float = 1e-8
     cone: str = "elliptic"                        # elliptic + impratio stops friction creep
     impratio: float = 10.0

@@ -217,6 +217,7 @@ def fold_action(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndar
     for v in hands:
         d = 2.0 * (fold_at - s[v])
         moves.append(np.r_[d * direction, 0.0])
-    lift = 0.5 * float(np.max([np.linalg.norm(m) for m in moves])) + 0.02
+    # a flat arc: high enough to lift the flap off, low enough not to hoist the whole towel
+    lift = min(0.35 * float(np.max([np.linalg.norm(m) for m in moves])) + 0.02, 0.15)
     return Grasp(f"fold_{'xy'[axis]}", [cloth.patch(v) for v in hands], start, rng.uniform(0.6, 0.8),
                  moves, lift)

@@ -115,7 +115,7 @@ def label_corners(scene: Scene, intr: Intrinsics, pose: CameraPose, depth_m: np.
         if not in_frame:
             reason = "out_of_frame"
         else:
-            ray_hit = _ray_blocker(scene, pose.t, corner, ray_tolerance_m)
+            ray_hit = _ray_blocker(scene, pose.t, corner, ray_tolerance_m, int(c))
             depth_ok = _depth_clear(depth_m, pixel, z[0], depth_tolerance_m, pixel_radius)
             visible = ray_hit == "none" and depth_ok
             if not visible:
@@ -131,7 +131,7 @@ def label_corners(scene: Scene, intr: Intrinsics, pose: CameraPose, depth_m: np.
     return labels
 
 
-def _ray_blocker(scene: Scene, origin: np.ndarray, target: np.ndarray, tol: float) -> str:
+def _ray_blocker(scene: Scene, origin: np.ndarray, target: np.ndarray, tol: float, corner_vertex: int = -1) -> str:
     """What a camera->corner ray hits first before reaching the corner: none | towel | clutter | table."""
     m, d = scene.model, scene.data
     vec = target - origin
@@ -143,12 +143,24 @@ def _ray_blocker(scene: Scene, origin: np.ndarray, target: np.ndarray, tol: floa
         h = mujoco.mj_rayFlex(m, d, 0, False, False, True, False, scene.cloth.flex_id, origin, vec, vert)
         if 0 <= h < dist - tol:
             hits.append((h, "towel"))
-    geom = np.full(1, -1, np.int32)
-    h = mujoco.mj_ray(m, d, origin, vec, None, True, -1, geom)
-    if 0 <= h < dist - tol and geom[0] >= 0 and geom[0] != scene.table_geom:
+    # geoms: table, clutter and (ellipsoid grid) cloth elements. The corner's own element and its
+    # grid neighbours overlap the corner by design, so rays that hit them are continued past them.
+    ignore = set(int(b) for b in scene.cloth.bodies[scene.cloth.patch(corner_vertex)]) if corner_vertex >= 0 \
+        else set()
+    start, travelled = origin.copy(), 0.0
+    for _ in range(8):
+        geom = np.full(1, -1, np.int32)
+        h = mujoco.mj_ray(m, d, start, vec, None, True, -1, geom)
+        if h < 0 or geom[0] < 0 or travelled + h >= dist - tol:
+            break
+        if int(m.geom_bodyid[geom[0]]) in ignore or geom[0] == scene.table_geom:
+            travelled += h + 1e-4
+            start = origin + travelled * vec
+            continue
         inst = int(scene.geom_instance[geom[0]])
-        hits.append((h, "clutter" if inst >= FIRST_CLUTTER_INSTANCE else "towel" if inst == TOWEL_INSTANCE
-                     else "table"))
+        hits.append((travelled + h, "clutter" if inst >= FIRST_CLUTTER_INSTANCE else
+                     "towel" if inst == TOWEL_INSTANCE else "table"))
+        break
     if not hits:
         return "none"
     return min(hits)[1]

@@ -73,6 +73,7 @@ class CrumpleSimulation:
         planned = mode == "flat"
         record = [p.as_meta() for p in pushes] + [g.as_meta() for g in grasps]
         relaxing = False
+        self.model.opt.iterations = self.cfg.physics.motion_iterations
         try:
             while True:
                 t = self.data.time
@@ -160,7 +161,8 @@ class CrumpleSimulation:
         return active
 
     def _relax(self) -> None:
-        """Raise the cloth's vertex damping for the settling phase (see SettleConfig)."""
+        """Settling phase: full solver accuracy and higher vertex damping (see SettleConfig)."""
+        self.model.opt.iterations = self.cfg.physics.iterations
         rate = self.cfg.settle.relax_damping_per_s
         masses = self.model.body_mass[self.cloth.bodies]
         current = self.model.dof_damping[self.cloth.dof_index]

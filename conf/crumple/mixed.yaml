@@ -17,6 +17,7 @@ physics:
   timestep_s: 0.005
   solver: CG
   iterations: 60
+  motion_iterations: 60           # while falling / grasping; settling always uses `iterations`
   tolerance: 1.0e-8
   cone: elliptic
   impratio: 10.0

@@ -59,8 +59,12 @@ def test_degenerate_corner_falls_back_to_projected_3d_bisector():
 
 @pytest.mark.gl
 @pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
-def test_flat_towel_corners_land_on_analytic_pixels():
-    with flat_sampler() as sampler:
+@pytest.mark.parametrize("cloth", ["flexcomp", "ellipsoid_grid"])
+def test_flat_towel_corners_land_on_analytic_pixels(cloth):
+    towel = {"side_range_m": [SIDE, SIDE], "model": cloth}
+    if cloth == "ellipsoid_grid":
+        towel.update(timestep_s=0.002, contact_solref=[0.004, 1.0])  # as conf/towel/ellipsoid_grid.yaml
+    with flat_sampler(towel=towel) as sampler:
         out = sampler.generate(seed=0, index=0)
     assert out.accepted, out.rejection_reason
     corners = out.meta["corners"]
@@ -69,7 +73,7 @@ def test_flat_towel_corners_land_on_analytic_pixels():
     expected_deg = [45.0, 135.0, -135.0, -45.0]
     for corner, (x, y), angle in zip(corners, world, expected_deg):
         z = corner["position_m"][2]
-        assert 0.0 < z < 0.004  # resting on the table at its radius
+        assert 0.0 < z < 0.005  # resting on the table at its radius / element half-height
         u, v = expected_pixel(x, y, z)
         assert corner["visible"] and corner["hidden_reason"] is None
         assert abs(corner["pixel"][0] - u) < 1.0 and abs(corner["pixel"][1] - v) < 1.0
@@ -77,6 +81,8 @@ def test_flat_towel_corners_land_on_analytic_pixels():
         assert abs(d) < 2.0
     assert out.points.shape == (4, 4)
     np.testing.assert_allclose(np.degrees(approach_angle(out.points)), expected_deg, atol=2.0)
+    if cloth != "flexcomp":
+        return  # the ellipsoid skin is inflated by its own thickness; the mask check is for the flex
     # the rendered towel mask agrees with the projected corners
     ys, xs = np.nonzero(out.towel_mask)
     u_min, v_min = expected_pixel(-half, -half, 0.003)
