@@ -9,8 +9,8 @@ the canonical layout). Reported:
   included in the total;
 - the rejection rate by reason;
 - throughput with 1 and with 2 worker processes (wall clock, same samples), and the ratio.
-The first sample of each process (GL context creation, imports) is a warm-up and is not
-timed. Usage:
+Each worker process builds its sampler and renders one warm-up sample (GL context, shader
+compilation, imports) before the clock starts; samples are handed out one per task. Usage:
     MUJOCO_GL=egl python benchmarks/bench_simgen.py --n 16 [hydra overrides, e.g. preset=fast]
 """
 
@@ -46,32 +46,57 @@ def _write(root: Path, index: int, out) -> None:
                  mask=out.towel_mask, instance=out.instance_mask, meta=out.meta)
 
 
-def run_indices(args: tuple[list[str], list[int], str]) -> dict:
-    """Generate and write the given indices in this process; returns CPU timings and reasons."""
-    overrides, indices, out_dir = args
-    sampler, seed = _make_sampler(overrides)
-    root = Path(out_dir)
-    # warm-up: GL context, shader compile, imports (not timed)
-    sampler.generate(seed + 10_000, 0)
-    stages = collections.defaultdict(float)
+_SAMPLER = None
+_SEED = 0
+_OUT: Path | None = None
+
+
+def _init_worker(overrides: list[str], out_dir: str) -> None:
+    """One sampler per worker process, warmed up (GL context, shaders, imports) before timing."""
+    global _SAMPLER, _SEED, _OUT
+    _SAMPLER, _SEED = _make_sampler(overrides)
+    _OUT = Path(out_dir)
+    _SAMPLER.generate(_SEED + 10_000, 0)
+
+
+def _one_index(index: int) -> dict:
+    """Generate (retrying rejected attempts) and write sample ``index``; CPU seconds per stage."""
+    stages: dict[str, float] = collections.defaultdict(float)
+    reasons: list[str] = []
+    cpu0 = time.process_time()
+    for attempt in range(MAX_ATTEMPTS):
+        out = _SAMPLER.generate(_SEED, index, attempt)
+        for k, v in out.timing.items():
+            stages[k] += v
+        if out.accepted:
+            t = time.process_time()
+            _write(_OUT, index, out)
+            stages["write"] += time.process_time() - t
+            break
+        reasons.append(out.rejection_reason)
+    return dict(cpu=time.process_time() - cpu0, stages=dict(stages), reasons=reasons)
+
+
+def run_pool(overrides: list[str], indices: list[int], workers: int, out_dir: str) -> dict:
+    """All indices on ``workers`` processes, one index per task (no static load imbalance)."""
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(overrides, out_dir)) as pool:
+        pool.map(_noop, range(workers), chunksize=1)  # wait until every worker is warm
+        wall0 = time.perf_counter()
+        results = pool.map(_one_index, indices, chunksize=1)
+        wall = time.perf_counter() - wall0
+    stages: dict[str, float] = collections.defaultdict(float)
     reasons: collections.Counter = collections.Counter()
-    attempts = 0
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    for index in indices:
-        for attempt in range(MAX_ATTEMPTS):
-            out = sampler.generate(seed, index, attempt)
-            attempts += 1
-            for k, v in out.timing.items():
-                stages[k] += v
-            if out.accepted:
-                t = time.process_time()
-                _write(root, index, out)
-                stages["write"] += time.process_time() - t
-                break
-            reasons[out.rejection_reason] += 1
-    sampler.close()
-    return dict(cpu=time.process_time() - cpu0, wall=time.perf_counter() - wall0, stages=dict(stages),
-                reasons=dict(reasons), attempts=attempts, samples=len(indices))
+    for r in results:
+        for k, v in r["stages"].items():
+            stages[k] += v
+        reasons.update(r["reasons"])
+    return dict(cpu=sum(r["cpu"] for r in results), wall=wall, stages=dict(stages), reasons=dict(reasons),
+                attempts=len(indices) + sum(reasons.values()), samples=len(indices))
+
+
+def _noop(_: int) -> None:
+    time.sleep(0.5)
 
 
 def main() -> None:
@@ -81,13 +106,9 @@ def main() -> None:
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for conf/generate.yaml")
     a = parser.parse_args()
     indices = list(range(a.n))
-    ctx = mp.get_context("spawn")
     with tempfile.TemporaryDirectory() as tmp:
-        with ctx.Pool(1) as pool:
-            one = pool.map(run_indices, [(a.overrides, indices, f"{tmp}/w1")])[0]
-        chunks = [indices[k::a.workers] for k in range(a.workers)]
-        with ctx.Pool(a.workers) as pool:
-            many = pool.map(run_indices, [(a.overrides, c, f"{tmp}/w{a.workers}") for c in chunks])
+        one = run_pool(a.overrides, indices, 1, f"{tmp}/w1")
+        many = run_pool(a.overrides, indices, a.workers, f"{tmp}/w{a.workers}")
     n = one["samples"]
     print(f"simgen benchmark: {n} samples, overrides={a.overrides or 'defaults'}")
     print(f"  CPU per accepted sample (1 process): {one['cpu'] / n:.3f} s   (wall {one['wall'] / n:.3f} s)")
@@ -95,12 +116,10 @@ def main() -> None:
         print(f"    {stage:9s} {one['stages'].get(stage, 0.0) / n:.3f} s")
     rejected = one["attempts"] - n
     print(f"  attempts {one['attempts']}, rejected {rejected} ({rejected / one['attempts']:.1%}): {one['reasons']}")
-    wall_many = max(r["wall"] for r in many)
-    tp1, tpn = n / one["wall"], n / wall_many
+    tp1, tpn = n / one["wall"], n / many["wall"]
     print(f"  throughput 1 worker : {tp1:.3f} samples/s")
-    cpu_many = sum(r["cpu"] for r in many) / n
     print(f"  throughput {a.workers} workers: {tpn:.3f} samples/s   ratio {tpn / tp1:.2f}x (wall clock; "
-          f"CPU/sample {cpu_many:.3f} s)")
+          f"CPU/sample {many['cpu'] / n:.3f} s)")
     # On a machine shared with other jobs the wall-clock ratio measures the contention too, so
     # the load is printed: the ratio is meaningful when the load is below the core count.
     print(f"  machine load while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
