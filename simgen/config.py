@@ -90,15 +90,15 @@ class PhysicsConfig:
 
 @dataclass(frozen=True)
 class SettleConfig:
-    speed_threshold_m_s: float = 0.05             # every vertex/object moved less than this * hold time ...
-    hold_time_s: float = 0.1                      # ... in two consecutive windows of this length = settled
+    speed_threshold_m_s: float = 0.08             # every vertex/object moved less than this * hold time ...
+    hold_time_s: float = 0.08                     # ... in two consecutive windows of this length = settled
     max_time_s: float = 6.0                       # simulated-time budget for the whole sequence
     clutter_max_time_s: float = 1.5               # extra budget after clutter is placed
     # dynamic relaxation: once every action is done, vertex damping rises to this rate (1/s);
     # damping changes the path to rest, not where the towel comes to rest
     relax_damping_per_s: float = 8.0
     clutter_solver: str = "Newton"                # Newton | CG (crumple.physics), for the clutter phase
-    clutter_tolerance: float = 1e-6
+    clutter_tolerance: float = 1e-5
     explode_speed_m_s: float = 25.0
     penetration_tolerance_m: float = 0.006
 

@@ -24,12 +24,12 @@ physics:
   contact_solref: [0.01, 1.0]     # time constant >= 2 timesteps
   contact_solimp: [0.95, 0.99, 0.0005]
 settle:
-  speed_threshold_m_s: 0.05
-  hold_time_s: 0.1
+  speed_threshold_m_s: 0.08        # max vertex/object displacement per window / window length ...
+  hold_time_s: 0.08               # ... below this in two consecutive windows = settled
   max_time_s: 6.0
   clutter_max_time_s: 1.5
   relax_damping_per_s: 8.0        # vertex damping once all actions are done (path to rest only)
   clutter_solver: Newton          # heavy objects on light cloth vertices: CG jitters, Newton settles
-  clutter_tolerance: 1.0e-6
+  clutter_tolerance: 1.0e-5
   explode_speed_m_s: 25.0
   penetration_tolerance_m: 0.006

@@ -7,10 +7,8 @@ scene:
 crumple:
   settle:
     max_time_s: 4.5
-    speed_threshold_m_s: 0.08
-    hold_time_s: 0.08
+    speed_threshold_m_s: 0.12
     clutter_max_time_s: 1.0
-    clutter_tolerance: 1.0e-5
 render:
   shadow_size: 512
   multisamples: 2
