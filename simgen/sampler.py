@@ -122,11 +122,11 @@ class TowelSampler:
             return SampleOutcome.rejected(result.reason, meta, timing)
         if scene_spec.clutter:
             meta["clutter"] = place_clutter(streams["placement"], scene, self.scene.clutter.on_corner_fraction)
-            t_placed, cpu_placed = float(scene.data.time), time.process_time()
+            t_placed = float(scene.data.time)
             reason = sim.settle_clutter()
+            # only simulated quantities here: meta must be a pure function of (seed, index, attempt)
             meta["crumple"].update(steps=sim.steps, sim_time_s=float(scene.data.time),
-                                   clutter_phase_s=float(scene.data.time) - t_placed,
-                                   clutter_phase_cpu_s=time.process_time() - cpu_placed)
+                                   clutter_phase_s=float(scene.data.time) - t_placed)
             if reason is not None:
                 lap("simulate")
                 return SampleOutcome.rejected(reason, meta, timing)

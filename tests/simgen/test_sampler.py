@@ -23,7 +23,8 @@ GL_OK, GL_REASON = gl_available()
 gl = [pytest.mark.gl, pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")]
 
 # small towels and a short budget keep these tests quick; same code path as the defaults
-QUICK = dict(towel={"side_range_m": [0.24, 0.27]}, crumple={"mode_weights": {"drop": 1.0, "fold": 1.0}})
+QUICK = dict(towel={"side_range_m": [0.24, 0.27]}, crumple={"mode_weights": {"drop": 1.0, "fold": 1.0}},
+             scene={"clutter": {"probability": 1.0, "count_range": [1, 2]}})  # clutter phase included
 
 
 def test_config_typo_names_the_key():
@@ -80,6 +81,7 @@ def test_same_seed_gives_the_same_sample_and_complete_metadata():
     for name in ("rgb", "depth_m", "towel_mask", "instance_mask", "points"):
         np.testing.assert_array_equal(getattr(first, name), getattr(second, name), err_msg=name)
     assert json.dumps(first.meta, sort_keys=True) == json.dumps(second.meta, sort_keys=True)
+    assert first.meta["clutter"] and "clutter_phase_s" in first.meta["crumple"]
 
     out = first
     h, w = out.rgb.shape[:2]
