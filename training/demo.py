@@ -32,22 +32,27 @@ from dataset_contract.io import atomic_write_bytes, atomic_write_json
 DONE_MARKER = ".demo_generation.json"
 
 
-def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str]) -> Path:
-    """Run ``python -m simgen`` unless this exact request already finished (marker file).
+def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str]) -> tuple[Path, float]:
+    """Run ``python -m simgen`` unless this exact request already finished (marker file);
+    returns (dataset root, wall seconds the generation took when it ran).
 
     simgen itself resumes an interrupted run (finished samples are skipped)."""
     request = {"n": n, "seed": seed, "overrides": list(overrides)}
     marker = out / DONE_MARKER
-    if marker.is_file() and json.loads(marker.read_text()) == request:
-        print(f"[demo] {out}: already generated, skipping")
-        return out
+    if marker.is_file():
+        recorded = json.loads(marker.read_text())
+        if {k: recorded.get(k) for k in request} == request:
+            print(f"[demo] {out}: already generated, skipping")
+            return out, float(recorded.get("wall_seconds", float("nan")))
     command = [sys.executable, "-m", "simgen", f"n={n}", f"out={out}", f"seed={seed}", f"workers={workers}",
                *overrides]
     print("[demo] " + " ".join(command[1:]), flush=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    start = time.monotonic()
     subprocess.run(command, check=True, env=env)
-    atomic_write_json(marker, request)
-    return out
+    seconds = time.monotonic() - start
+    atomic_write_json(marker, {**request, "wall_seconds": seconds})
+    return out, seconds
 
 
 def choose_threshold(results: dict[str, Any], tau_name: str) -> float:
@@ -106,7 +111,7 @@ def format_report(sections: dict[str, Any]) -> str:
         "",
         "## Run",
         "",
-        "| phase | minutes |",
+        "| phase | minutes (wall) |",
         "|---|---:|",
     ]
     lines += [f"| {name} | {seconds / 60:.1f} |" for name, seconds in sections["timings"].items()]
@@ -123,11 +128,11 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     start = time.monotonic()
 
     gen = cfg.generation
-    train_root = generate(out / "data" / "train", int(gen.train.n), int(gen.train.seed), int(gen.workers),
-                          [*gen.common_overrides, *gen.train.overrides])
-    test_root = generate(out / "data" / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
-                         [*gen.common_overrides, *gen.test.overrides])
-    timings["generation"] = time.monotonic() - start
+    train_root, train_seconds = generate(out / "data" / "train", int(gen.train.n), int(gen.train.seed),
+                                         int(gen.workers), [*gen.common_overrides, *gen.train.overrides])
+    test_root, test_seconds = generate(out / "data" / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
+                                       [*gen.common_overrides, *gen.test.overrides])
+    timings["generation (when it ran)"] = train_seconds + test_seconds
 
     # Imported after generation (which runs in subprocesses) so that they cost nothing if it fails.
     import torch
@@ -147,7 +152,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     train_cfg = compose(config_name="train", overrides=[*cfg.train_overrides, f"synthetic_root={train_root}",
                                                         f"run_dir={run_dir}"])
     train_run(train_cfg)
-    timings["training"] = time.monotonic() - t
+    timings["training (this invocation)"] = time.monotonic() - t
 
     t = time.monotonic()
     checkpoint = run_dir / "last.pt"
@@ -171,7 +176,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     atomic_write_bytes(out / "results.json", json.dumps(json_safe(runs), indent=1).encode())
     plot_pr_curve({"test (native)": native}, out / "pr_curve.png")
     write_gallery(test_set.samples, predictions, out / "gallery", count=int(cfg.gallery_images))
-    timings["total"] = time.monotonic() - start
+    timings["total (this invocation)"] = time.monotonic() - start
     first = open_dataset(test_root)[0].load_rgb().shape
     train_state = state
     sections = {
@@ -185,7 +190,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],
                "train_f1@20px": train_results["metrics"]["f1@20px"], "threshold": threshold,
-               "minutes": timings["total"] / 60}
+               "minutes": timings["total (this invocation)"] / 60}
     print(f"[demo] {json.dumps(summary)}\n[demo] report: {out / 'report.md'}")
     return summary
 
