@@ -12,7 +12,7 @@ generation:
   common_overrides: [camera.width=256, camera.height=256, camera.fx=309.0195, camera.fy=309.0195, preset=fast,
                      crumple.settle.speed_threshold_m_s=0.12, crumple.settle.max_time_s=6]
   train:
-    n: 360
+    n: 600
     seed: 1
     overrides: [textures.split=train]
   test:

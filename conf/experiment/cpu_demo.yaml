@@ -16,9 +16,11 @@ optim:
   optimizer:
     lr: 5.0e-4
 trainer:
-  epochs: 30
+  # Sized so the poly schedule runs to its end inside the budget (~1.05 s per batch of 4 on
+  # one core): a run cut off by max_minutes would stop with the learning rate still high.
+  epochs: 8
   num_workers: 1
-  max_minutes: 15
+  max_minutes: 22
   eval_size: null
   checkpoint_every_steps: 200
   image_log_every_steps: 200
