@@ -11,7 +11,7 @@ train_overrides: []        # added to every training run (e.g. [synthetic_root=/
 splits: [test, novel_cloth, novel_background, novel_both]
 eval_size: [768, 768]      # the paper's evaluation resolution (width, height)
 threshold: null            # null: each run's validation threshold
-device: cpu
+device: auto               # auto: the GPU when there is one, else CPU
 batch_size: 4
 hydra:
   run:

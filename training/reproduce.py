@@ -101,8 +101,10 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
     """{split: results} of one checkpoint (predictions at the checkpoint's training size)."""
     from evaluation import evaluate_predictions
     from training.data import TowelDataset
+    from training.distributed import pick_device
     from training.inference import GraspPointDetector, predict_dataset
 
+    device = str(pick_device(device))  # "auto": the GPU when there is one
     detector = GraspPointDetector.from_checkpoint(checkpoint, device=device)
     threshold = detector.threshold if threshold is None else threshold
     results = {}
