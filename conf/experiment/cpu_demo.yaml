@@ -18,9 +18,9 @@ optim:
 trainer:
   # Sized so the poly schedule runs to its end inside the budget (~1.05 s per batch of 4 on
   # one core): a run cut off by max_minutes would stop with the learning rate still high.
-  epochs: 8
+  epochs: 7
   num_workers: 1
-  max_minutes: 22
+  max_minutes: 16
   eval_size: null
   checkpoint_every_steps: 200
   image_log_every_steps: 200
