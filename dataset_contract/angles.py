@@ -41,6 +41,19 @@ def approach_point(corner_xy: np.ndarray, theta: np.ndarray,
     return np.stack([c[..., 0] - length * np.sin(t), c[..., 1] - length * np.cos(t)], axis=-1)
 
 
+def scale_angles(theta: np.ndarray, sx: float, sy: float) -> np.ndarray:
+    """Angles (radians) after the image is scaled by sx in x and sy in y.
+
+    The approach vector (sin theta, cos theta) scales with the image, so
+    theta' = atan2(sx sin(theta), sy cos(theta)); the identity when sx == sy. Used
+    wherever labels or predictions move between resolutions (training, evaluation).
+    """
+    theta = np.asarray(theta, dtype=np.float64)
+    if sx == sy:
+        return theta
+    return np.arctan2(sx * np.sin(theta), sy * np.cos(theta))
+
+
 def angle_difference_deg(a_deg: np.ndarray, b_deg: np.ndarray) -> np.ndarray:
     """Unsigned wrapped difference min(|d|, 360 - |d|) in degrees, in [0, 180]."""
     d = np.abs(np.asarray(a_deg, dtype=np.float64) - np.asarray(b_deg, dtype=np.float64)) % 360.0

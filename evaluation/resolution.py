@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataset_contract.angles import scale_angles  # noqa: F401  (re-exported: the evaluator scales angles with it)
+
 
 def scale_factors(image_size: tuple[int, int], eval_size: tuple[int, int] | None) -> tuple[float, float]:
     """(sx, sy) that take pixels of an image of ``image_size`` = (width, height) to
@@ -28,13 +30,3 @@ def scale_points(xy: np.ndarray, sx: float, sy: float) -> np.ndarray:
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     return xy * np.array([sx, sy])
 
-
-def scale_angles(theta: np.ndarray, sx: float, sy: float) -> np.ndarray:
-    """Angles (radians, ViCoS convention) after scaling x by sx and y by sy.
-
-    theta' = atan2(sx sin(theta), sy cos(theta)); identity when sx == sy.
-    """
-    theta = np.asarray(theta, dtype=np.float64)
-    if sx == sy:
-        return theta
-    return np.arctan2(sx * np.sin(theta), sy * np.cos(theta))

@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from dataset_contract import approach_angle, normalise_depth
+from dataset_contract.angles import scale_angles
 
 
 def as_size(size: int | Sequence[int]) -> tuple[int, int]:
@@ -83,9 +84,7 @@ def angles_to_original(angles: np.ndarray, size: tuple[int, int], original_size:
     theta = atan2(dx, dy), so undoing an anisotropic resize scales the x- and
     y-components of (sin, cos) by the inverse factors."""
     (h, w), (oh, ow) = size, original_size
-    a = np.asarray(angles, dtype=np.float64)
-    rows = np.stack([np.sin(a) * ow / w, np.cos(a) * oh / h, np.zeros_like(a), np.zeros_like(a)], axis=-1)
-    return approach_angle(rows)
+    return scale_angles(angles, ow / w, oh / h)
 
 
 def scale_points_corners(points: np.ndarray, original_size: tuple[int, int],
