@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from dataset_contract.angles import angle_difference_deg, approach_angle
+from dataset_contract.angles import angle_difference_deg, approach_angle, scale_angles
 from dataset_contract.errors import DatasetError
 from dataset_contract.predictions import ImagePrediction
 from dataset_contract.reader import read_image_size
@@ -40,7 +40,7 @@ from evaluation.metrics import (
     rates,
     sweep_grid,
 )
-from evaluation.resolution import scale_angles, scale_factors, scale_points
+from evaluation.resolution import scale_factors, scale_points
 
 #: The paper's evaluation resolution (width, height).
 PAPER_EVAL_SIZE = (768, 768)

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from dataset_contract.angles import scale_angles  # noqa: F401  (re-exported: the evaluator scales angles with it)
-
 
 def scale_factors(image_size: tuple[int, int], eval_size: tuple[int, int] | None) -> tuple[float, float]:
     """(sx, sy) that take pixels of an image of ``image_size`` = (width, height) to

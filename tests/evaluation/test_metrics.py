@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from dataset_contract.angles import approach_angle, approach_point
+from dataset_contract.angles import approach_angle, approach_point, scale_angles
 from dataset_contract.errors import DatasetError
 from dataset_contract.predictions import ImagePrediction
 from evaluation import CornerEvaluator, evaluate_predictions, flatten_results
-from evaluation.resolution import scale_angles, scale_factors, scale_points
+from evaluation.resolution import scale_factors, scale_points
 
 
 def label(x, y, theta_deg=0.0):
