@@ -1,8 +1,9 @@
 """Benchmark: CeDiRNet-3DoF target generation at 768x768 with 4 corners (target <= 5 ms).
 
-Method: ``training.targets.make_targets`` against a naive but vectorised reference that
-builds all N distance maps, takes ``argmin`` over corners, gathers with fancy indexing
-and builds each box/hole as a full-image mask (the straightforward way to write it).
+Method: ``training.targets.make_targets`` (row runs + the fused numba kernel) against a
+naive but vectorised reference that builds all N distance maps, takes ``argmin`` over
+corners, gathers with fancy indexing and builds each box/hole as a full-image mask (the
+straightforward way to write it).
 Both run in this process, under ``torch.no_grad``, on the same inputs: 5 warm-up calls,
 then the median of ``--repeats`` calls, with 1 torch thread (as in a DataLoader worker)
 and with the default thread count. Wall and process CPU time are both printed: on a
@@ -26,6 +27,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from training import targets as targets_module  # noqa: E402
+from training.target_kernels import fill_row_runs  # noqa: E402
 from training.targets import make_targets  # noqa: E402
 
 
@@ -115,14 +117,20 @@ def main() -> None:
                   f"naive reference wall {naive_ms:7.2f} ms, CPU {naive_cpu:7.2f} ms; "
                   f"speed-up x{naive_ms / fast_ms:.1f} (wall), x{naive_cpu / fast_cpu:.1f} (CPU)")
         torch.set_num_threads(1)
-        table = torch.stack([corners[:, 0], corners[:, 1], torch.sin(angles), torch.cos(angles)])
-        planes = list(torch.empty(4, size * size))
-        runs_ms = median_ms(lambda: targets_module._nearest_by_row_runs(corners, table, size, size, planes),
-                            args.repeats)[1]
+        runs_ms = median_ms(lambda: targets_module._row_runs(corners, size, size), args.repeats)[1]
         weights_ms = median_ms(lambda: targets_module._direction_weight(corners, size, size, 30, 5), args.repeats)[1]
-        print(f"  parts (1 thread, CPU): nearest-corner runs + 4-plane gather {runs_ms:.2f} ms, boxes and weights "
-              f"{weights_ms:.2f} ms, the rest (direction channels, checks) "
-              f"{max(fast_cpu_1 - runs_ms - weights_ms, 0.0):.2f} ms")
+        table = torch.stack([corners[:, 0], corners[:, 1], torch.sin(angles), torch.cos(angles)])
+        order, lengths = targets_module._row_runs(corners, size, size)
+        direction, orientation = torch.empty((3, size, size)), torch.empty((2, size, size))
+        arrays = (order.numpy(), lengths.numpy(), corners.numpy(), table[2:].T.contiguous().numpy(),
+                  direction.numpy(), orientation.numpy())
+        kernel_ms = median_ms(lambda: fill_row_runs(*arrays), args.repeats)[1]
+        gather_ms = median_ms(lambda: targets_module._fields_by_gather(
+            corners, table, (order, lengths), size, size, direction, orientation), args.repeats)[1]
+        print(f"  parts (1 thread, CPU): row runs {runs_ms:.2f} ms, fused per-pixel kernel {kernel_ms:.2f} ms "
+              f"(tensor-op version of the same step {gather_ms:.2f} ms, x{gather_ms / kernel_ms:.1f}), boxes and "
+              f"weights {weights_ms:.2f} ms, the rest (log10 pass, allocation, checks) "
+              f"{max(fast_cpu_1 - runs_ms - kernel_ms - weights_ms, 0.0):.2f} ms")
         torch.set_num_threads(default_threads)
 
 

@@ -88,12 +88,13 @@ def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: in
         return TowelDataset(root, size=size, channels="rgbd", augmentation=PaperAugmentation(), seed=0,
                             cache_dir=workdir / "cache")
 
-    # Bare step on an in-memory batch.
+    # Bare step on an in-memory batch, in the Trainer's memory format (channels_last).
     torch.manual_seed(0)
-    module = TrainingModule(instantiate(config), CeDiRNetLoss())
+    module = TrainingModule(instantiate(config).to(memory_format=torch.channels_last), CeDiRNetLoss())
     optimizer = torch.optim.Adam(module.parameters(), lr=1e-4)
     loader, sampler = build_loader(dataset(), batch, shuffle=True, num_workers=0)
     fixed = next(iter(loader))
+    fixed["image"] = fixed["image"].contiguous(memory_format=torch.channels_last)
 
     def bare_step() -> None:
         optimizer.zero_grad(set_to_none=True)

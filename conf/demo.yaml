@@ -2,7 +2,7 @@
 # Rerunning resumes every step (finished generation is skipped, training continues from
 # last.pt within its time budget). Override anything, e.g. generation.train.n=100.
 out: runs/demo
-threads: 1                  # torch threads: 1 + one data worker fill 2 cores; 2 threads thrashed on a shared machine (6x slower)
+threads: 2                  # torch threads; the one data worker needs ~10 % of a core (channels_last training: 2.1x one thread)
 
 generation:
   workers: 2

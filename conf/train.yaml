@@ -28,7 +28,8 @@ trainer:
   num_workers: 2
   seed: ${seed}
   device: auto             # auto: the (local) GPU when there is one, else CPU
-  amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU
+  amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU; bf16 opts in on CPU (AMX)
+  channels_last: true      # NHWC activations (1.6x on CPU with oneDNN, the tensor-core layout on GPU)
   resume: auto             # auto: continue from run_dir/last.pt when it exists; true: must; false: start over
   init_from: null          # checkpoint whose model weights start this run (fine-tuning)
   max_minutes: null        # time budget over all resumed segments (CPU runs)

@@ -183,6 +183,10 @@ class EffectsConfig:
 @dataclass(frozen=True)
 class RenderConfig:
     shadow_size: int = 1024
+    # MuJoCo's map/shadowclip: the extent a directional light's shadow map covers (x the 1 m
+    # scene extent). Smaller values give sharper shadow edges but, in a trial at 0.5 and 0.3,
+    # rings of shadow acne where the light grazes the table; MuJoCo's default is kept.
+    shadow_clip: float = 1.0
     multisamples: int = 4
     effects: EffectsConfig = field(default_factory=EffectsConfig)
     depth_noise: str = "none"                     # none | kinect_v2

@@ -230,7 +230,8 @@ class TowelSampler:
             table_friction=float(streams["towel"].uniform(*sc.table_friction_range)), clutter=clutter,
             lights=lights, ambient=light_meta["ambient"], headlight=light_meta["headlight"],
             intrinsics=self.intrinsics, physics=physics,
-            shadow_size=self.render.shadow_size, multisamples=self.render.multisamples)
+            shadow_size=self.render.shadow_size, multisamples=self.render.multisamples,
+            shadow_clip=self.render.shadow_clip)
         draws = dict(towel=towel.as_meta(), textures=dict(split=self.textures.split, towel=towel_family,
                                                           table=table_family, table_repeat_m=repeat),
                      lights=light_meta, clutter=[o.as_meta() for o in clutter])

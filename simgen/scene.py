@@ -97,6 +97,7 @@ class SceneSpec:
     physics: PhysicsConfig
     shadow_size: int
     multisamples: int
+    shadow_clip: float = 1.0
 
 
 class Scene:
@@ -179,7 +180,7 @@ _BASE_XML = """
   <visual>
     <global offwidth="{w}" offheight="{h}" fovy="{fovy}"/>
     <quality shadowsize="{shadow}" offsamples="{msaa}"/>
-    <map znear="0.02" zfar="10"/>
+    <map znear="0.02" zfar="10" shadowclip="{shadowclip}"/>
     <headlight diffuse="{head} {head} {head}" ambient="{amb} {amb} {amb}" specular="0 0 0"/>
   </visual>
   <worldbody>
@@ -201,6 +202,7 @@ def build_scene(s: SceneSpec) -> Scene:
     xml = _BASE_XML.format(
         dt=p.timestep_s, solver=p.solver, tol=p.tolerance, iters=p.iterations, cone=p.cone, impratio=p.impratio,
         w=s.intrinsics.width, h=s.intrinsics.height, fovy=s.intrinsics.fovy_deg, shadow=s.shadow_size,
+        shadowclip=s.shadow_clip,
         msaa=s.multisamples, head=s.headlight, amb=s.ambient, tx=s.table_half_size_m[0], ty=s.table_half_size_m[1],
         tz=s.table_thickness_m / 2, tzpos=-s.table_thickness_m / 2 - 0.002, tfric=s.table_friction, cam=CAMERA_NAME,
         towel=towel_xml)

@@ -34,6 +34,8 @@ import math
 
 import torch
 
+from training.target_kernels import fill_row_runs
+
 #: Target dict keys, with their channel counts.
 TARGET_CHANNELS: dict[str, int] = {"direction": 3, "orientation": 2, "direction_weight": 1, "orientation_mask": 1}
 
@@ -74,30 +76,18 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     if count == 0:
         return _targets_without_corners(height, width, device)
 
-    grid = _pixel_grid(height, width, device)  # (3, HW): x, y, 1
-    pixels = height * width
     table = torch.stack([corners_xy[:, 0], corners_xy[:, 1], torch.sin(angles), torch.cos(angles)])  # (4, N)
-    # The four per-pixel planes of the nearest corner (x, y, sin, cos) are written straight
-    # into the output buffers: x, y into the direction buffer (turned into the unit vector
-    # in place), sin, cos into the orientation buffer.
-    direction = torch.empty((3, pixels), device=device)
-    orientation = torch.empty((2, pixels), device=device)
-    planes = [direction[0], direction[1], orientation[0], orientation[1]]
-    if count == 1:
-        for plane, value in zip(planes, table[:, 0]):
-            plane.fill_(value)
-    elif not _nearest_by_row_runs(corners_xy, table, height, width, planes):
-        # float rounding at a triple point broke a row's partition: exact brute-force fallback
-        gathered = _nearest_by_one_hot(corners_xy, table, grid, height, width)
-        for plane, values in zip(planes, gathered):
-            plane.copy_(values)
-    delta = direction[:2].sub_(grid[:2])  # (2, HW) pixels, normalised in place below
-    distance = delta[0] * delta[0]
-    distance.addcmul_(delta[1], delta[1]).sqrt_()
-    delta.mul_(distance.clamp_min(1e-6).reciprocal_())  # at R = 0 the delta is 0, so the vector is (0, 0)
+    direction = torch.empty((3, height, width), device=device)
+    orientation = torch.empty((2, height, width), device=device)
+    runs = _row_runs(corners_xy, height, width)
+    if runs is not None and device.type == "cpu":
+        run_corner, run_length = runs
+        fill_row_runs(run_corner.numpy(), run_length.numpy(), corners_xy.contiguous().numpy(),
+                      table[2:].T.contiguous().numpy(), direction.numpy(), orientation.numpy())
+        distance = direction[2]
+    else:
+        distance = _fields_by_gather(corners_xy, table, runs, height, width, direction, orientation)
     torch.log10(distance.add_(1.0), out=direction[2])
-    direction = direction.view(3, height, width)
-    orientation = orientation.view(2, height, width)
 
     weight, box_union = _direction_weight(corners_xy, height, width, box_size, hole_size)
     return {
@@ -108,18 +98,16 @@ def make_targets(corners_xy: torch.Tensor, angles: torch.Tensor, height: int, wi
     }
 
 
-def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: int, width: int,
-                         planes: list[torch.Tensor]) -> bool:
-    """Fill ``planes`` (4 tensors of H*W) with x, y, sin, cos of each pixel's nearest corner.
+def _row_runs(corners_xy: torch.Tensor, height: int, width: int) -> tuple[torch.Tensor, torch.Tensor] | None:
+    """Each row's nearest-corner runs, left to right: (corner index, length), both (H, N) int64.
 
     Voronoi cells are convex, so in every image row each corner owns one run of pixels.
     With s_k(x) = |c_k|^2 - 2 c_k.p (|p|^2 is common to all corners), corner k beats j on
     one side of a single crossing x = t_jk per row, computed once per pair in float64, so
     neighbouring runs share their end exactly. The first integer pixel of the right-hand run
     is ceil(t) or floor(t) + 1, whichever gives an exact tie to the lower corner index.
-    Run lengths give one pixel -> run index map (``repeat_interleave``), and four
-    ``index_select`` calls write the planes: the only full-image passes. Returns False
-    (planes untouched) if rounding made a row's runs not sum to the width.
+    Only (H, N, N) work: nothing here touches every pixel. Returns None if rounding at a
+    triple point made a row's runs not sum to the width (the caller falls back to brute force).
     """
     count = corners_xy.shape[0]
     c = corners_xy.to(torch.float64)
@@ -143,19 +131,44 @@ def _nearest_by_row_runs(corners_xy: torch.Tensor, table: torch.Tensor, height: 
     stop = torch.where(loses_row.any(dim=2), torch.zeros_like(stop), stop)
     lengths = (stop - start).clamp_min(0.0).long()  # (H, N)
     if not bool((lengths.sum(dim=1) == width).all()):
-        return False
+        return None
     order = torch.argsort(start, dim=1, stable=True)  # runs left to right (empty runs add nothing)
+    return order, lengths.gather(1, order)
+
+
+def _fields_by_gather(corners_xy: torch.Tensor, table: torch.Tensor,
+                      runs: tuple[torch.Tensor, torch.Tensor] | None, height: int, width: int,
+                      direction: torch.Tensor, orientation: torch.Tensor) -> torch.Tensor:
+    """Tensor-op version of :func:`training.target_kernels.fill_row_runs` (any device), with
+    the brute-force fallback when ``runs`` is None; returns the distance plane (direction[2])."""
+    grid = _pixel_grid(height, width, corners_xy.device)  # (3, HW): x, y, 1
+    planes = [direction[0].view(-1), direction[1].view(-1), orientation[0].view(-1), orientation[1].view(-1)]
+    nearest = _nearest_planes(table, runs, height, width) if runs is not None else (
+        _nearest_by_one_hot(corners_xy, table, grid, height, width))
+    for plane, values in zip(planes, nearest):
+        plane.copy_(values)
+    delta = direction.view(3, -1)[:2].sub_(grid[:2])  # (2, HW) pixels, normalised in place below
+    distance = direction.view(3, -1)[2]
+    torch.mul(delta[0], delta[0], out=distance)
+    distance.addcmul_(delta[1], delta[1]).sqrt_()
+    delta.mul_(distance.clamp_min(1e-6).reciprocal_())  # at R = 0 the delta is 0, so the vector is (0, 0)
+    return direction[2]
+
+
+def _nearest_planes(table: torch.Tensor, runs: tuple[torch.Tensor, torch.Tensor], height: int,
+                    width: int) -> torch.Tensor:
+    """(4, H*W) x, y, sin, cos of each pixel's nearest corner from the row runs (gathers)."""
+    order, lengths = runs
+    count = order.shape[1]
     run_values = table[:, order].reshape(4, height * count)
-    run_of_pixel = torch.repeat_interleave(torch.arange(height * count, device=c.device),
-                                           lengths.gather(1, order).reshape(-1), output_size=height * width)
-    for plane, values in zip(planes, run_values):
-        torch.index_select(values, 0, run_of_pixel, out=plane)
-    return True
+    run_of_pixel = torch.repeat_interleave(torch.arange(height * count, device=table.device),
+                                           lengths.reshape(-1), output_size=height * width)
+    return torch.index_select(run_values, 1, run_of_pixel)
 
 
 def _nearest_by_one_hot(corners_xy: torch.Tensor, table: torch.Tensor, grid: torch.Tensor, height: int,
                         width: int) -> torch.Tensor:
-    """Same result as :func:`_nearest_by_row_runs` by brute force over (N, H*W) scores.
+    """Same result as :func:`_nearest_planes` by brute force over (N, H*W) scores.
 
     score_k = |c_k|^2 - 2 c_k.p in image-centred coordinates (exact for integer corners),
     minimum over N, exact ties to the lower index, gathered with a one-hot matmul.

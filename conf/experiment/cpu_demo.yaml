@@ -16,9 +16,9 @@ optim:
   optimizer:
     lr: 5.0e-4
 trainer:
-  # Sized so the poly schedule runs to its end inside the budget (~1.05 s per batch of 4 on
-  # one core): a run cut off by max_minutes would stop with the learning rate still high.
-  epochs: 7
+  # Sized so the poly schedule runs to its end inside the budget (~0.5 s per batch of 4 with
+  # 2 threads and channels_last): a run cut off by max_minutes would stop with the LR still high.
+  epochs: 12
   num_workers: 1
   max_minutes: 16
   eval_size: null

@@ -1,5 +1,6 @@
 # Off-screen rendering and optional sensor effects (applied to images only, never to labels).
 shadow_size: 1024
+shadow_clip: 1.0                  # MuJoCo's map/shadowclip for directional lights; smaller is sharper but shows acne rings under grazing light
 multisamples: 4
 depth_noise: none                 # none | kinect_v2
 min_towel_pixels: 400

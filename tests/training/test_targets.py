@@ -160,7 +160,7 @@ def test_batch_variant_and_bad_input():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_row_runs_agree_with_brute_force_including_ties_and_shared_columns(seed):
-    from training.targets import _nearest_by_one_hot, _nearest_by_row_runs, _pixel_grid
+    from training.targets import _nearest_by_one_hot, _nearest_planes, _pixel_grid, _row_runs
 
     generator = torch.Generator().manual_seed(seed)
     corners = torch.randint(0, 40, (6, 2), generator=generator).float()  # integer: many exact ties
@@ -168,10 +168,33 @@ def test_row_runs_agree_with_brute_force_including_ties_and_shared_columns(seed)
     corners[2] = corners[3] + torch.tensor([0.5, -7.25])
     table = torch.stack([corners[:, 0], corners[:, 1], torch.rand(6, generator=generator),
                          torch.rand(6, generator=generator)])
-    runs = torch.empty(4, 37 * 41)
-    assert _nearest_by_row_runs(corners, table, 37, 41, list(runs))
+    row_runs = _row_runs(corners, 37, 41)
+    assert row_runs is not None
+    runs = _nearest_planes(table, row_runs, 37, 41)
     brute = _nearest_by_one_hot(corners, table, _pixel_grid(37, 41, torch.device("cpu")), 37, 41)
     assert torch.equal(runs, brute)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fused_kernel_matches_the_tensor_version(seed):
+    """The numba kernel (CPU) and the gather version (any device) agree to float32 rounding
+    (torch's addcmul may fuse the multiply-add, the kernel does not)."""
+    from training.targets import _fields_by_gather, _row_runs
+
+    generator = torch.Generator().manual_seed(seed)
+    height, width = 53, 71
+    corners = torch.rand((5, 2), generator=generator) * torch.tensor([width + 20.0, height + 20.0]) - 10.0
+    corners[0] = torch.tensor([3.0, 4.0])  # a corner exactly on a pixel centre: R = 0 there
+    angles = torch.rand(5, generator=generator) * 6.0 - 3.0
+    fused = make_targets(corners, angles, height, width)
+    table = torch.stack([corners[:, 0], corners[:, 1], torch.sin(angles), torch.cos(angles)])
+    direction, orientation = torch.empty((3, height, width)), torch.empty((2, height, width))
+    distance = _fields_by_gather(corners, table, _row_runs(corners, height, width), height, width, direction,
+                                 orientation)
+    torch.log10(distance.add_(1.0), out=direction[2])
+    torch.testing.assert_close(fused["direction"], direction, rtol=1e-6, atol=1e-6)
+    assert torch.equal(fused["orientation"], orientation)
+    assert torch.equal(fused["direction"][:2, 4, 3], torch.zeros(2))
 
 
 def test_corners_outside_the_image_still_define_the_field():

@@ -109,6 +109,30 @@ def test_uncertainty_weights_are_in_the_optimizer_and_move(tmp_path, shapes_root
     assert all(not torch.equal(a, p.detach()) for a, p in zip(before, loss_params))
 
 
+def test_cpu_precision_and_memory_format_options(tmp_path, shapes_root):
+    """amp=bf16 opts in to CPU autocast, fp16 needs a GPU; channels_last and the contiguous
+    layout train the same model to the same loss (the layout is not part of the result)."""
+    from training.train import AmpSettings
+
+    assert AmpSettings.resolve("auto", torch.device("cpu")).enabled is False
+    bf16 = AmpSettings.resolve("bf16", torch.device("cpu"))
+    assert bf16.enabled and bf16.dtype == torch.bfloat16 and not bf16.use_scaler
+    with pytest.raises(ValueError, match="fp16 needs a CUDA device"):
+        AmpSettings.resolve("fp16", torch.device("cpu"))
+    losses = {}
+    for channels_last in (True, False):
+        trainer = make_trainer(tmp_path / f"run_{channels_last}", shapes_root, augment=False,
+                               channels_last=channels_last)
+        batch = next(iter(trainer.loader))
+        losses[channels_last] = trainer.train_step(batch)[0]
+        layout = trainer.module.model.encoder if hasattr(trainer.module.model, "encoder") else trainer.module.model
+        weight = next(p for p in layout.parameters() if p.dim() == 4)
+        assert weight.is_contiguous(memory_format=torch.channels_last) == channels_last
+    assert math.isclose(losses[True], losses[False], rel_tol=1e-4)
+    mixed = make_trainer(tmp_path / "run_bf16", shapes_root, augment=False, amp="bf16")
+    assert math.isfinite(mixed.train_step(next(iter(mixed.loader)))[0])
+
+
 def test_time_budget_stops_and_resumes(tmp_path, shapes_root):
     trainer = make_trainer(tmp_path / "run", shapes_root, epochs=50, max_minutes=1e-6)
     trainer.fit()
