@@ -12,11 +12,11 @@ generation:
   common_overrides: [camera.width=256, camera.height=256, camera.fx=309.0195, camera.fy=309.0195, preset=fast,
                      crumple.settle.speed_threshold_m_s=0.12, crumple.settle.max_time_s=6]
   train:
-    n: 600
+    n: 1000
     seed: 1
     overrides: [textures.split=train]
   test:
-    n: 60
+    n: 100
     seed: 2
     overrides: [textures.split=test]   # texture parameters never used in training
 

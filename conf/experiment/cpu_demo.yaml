@@ -18,7 +18,7 @@ optim:
 trainer:
   # Sized so the poly schedule runs to its end inside the budget (~0.5 s per batch of 4 with
   # 2 threads and channels_last): a run cut off by max_minutes would stop with the LR still high.
-  epochs: 12
+  epochs: 7
   num_workers: 1
   max_minutes: 16
   eval_size: null

@@ -136,3 +136,15 @@ def test_decoder_and_heads_use_small_xavier_init():
     expected_std = 0.1 * (2.0 / (fan_in + fan_out)) ** 0.5
     assert float(last.weight.detach().std()) == pytest.approx(expected_std, rel=0.3)
     assert float(last.bias.detach().abs().sum()) == 0.0
+
+
+@pytest.mark.parametrize("freeze", [True, False])
+def test_frozen_encoder_norm_keeps_pretrained_statistics_while_training(freeze):
+    model = build_dense_regnet("mobilenetv2_100", in_channels=3, pyramid_channels=16, segmentation_channels=16,
+                               freeze_encoder_norm=freeze).train()
+    norm = next(m for m in model.encoder.modules() if isinstance(m, torch.nn.BatchNorm2d))
+    before = norm.running_mean.clone()
+    model(torch.rand(2, 3, 64, 64)).get("direction").sum().backward()
+    assert torch.equal(norm.running_mean, before) == freeze
+    assert norm.training is not freeze and model.decoder.training
+    assert norm.weight.grad is not None  # scale and shift still learn

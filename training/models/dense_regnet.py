@@ -137,13 +137,19 @@ class DenseRegNet(nn.Module):
     (2 outputs), the paper's full model. ``False``: one shared head with 5 (or 3) outputs,
     the Table II "without separate 3-DoF head" ablation. ``predict_angle=False`` drops the
     orientation output (Table II "without angle regression").
+
+    ``freeze_encoder_norm=True`` keeps the encoder's BatchNorm layers on their pretrained
+    running statistics in training too (their scale and shift still learn): with 4 images
+    per batch, batch statistics are noisy and the running averages drift away from what
+    the pretrained weights expect. Encoders with LayerNorm (ConvNeXt) are unaffected.
     """
 
     def __init__(self, encoder: nn.Module, feature_positions: list[int], encoder_channels: list[int],
                  in_channels: int, separate_heads: bool, predict_angle: bool, pyramid_channels: int,
-                 segmentation_channels: int, dropout: float) -> None:
+                 segmentation_channels: int, dropout: float, freeze_encoder_norm: bool = False) -> None:
         super().__init__()
         self.encoder = encoder
+        self.freeze_encoder_norm = freeze_encoder_norm
         self.feature_positions = list(feature_positions)
         self.in_channels = in_channels
         self.separate_heads = separate_heads
@@ -173,6 +179,14 @@ class DenseRegNet(nn.Module):
                 nn.init.xavier_normal_(module.weight, gain=0.1)
                 if module.bias is not None:
                     nn.init.zeros_(module.bias)
+
+    def train(self, mode: bool = True) -> DenseRegNet:
+        super().train(mode)
+        if self.freeze_encoder_norm:
+            for module in self.encoder.modules():
+                if isinstance(module, nn.modules.batchnorm._BatchNorm):
+                    module.eval()
+        return self
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         """(B, in_channels, H, W) in [0, 1] -> {"direction": (B,3,H,W), "orientation": (B,2,H,W)}."""
@@ -208,7 +222,7 @@ class DenseRegNet(nn.Module):
 
 def _create_dense_regnet(encoder: str, in_channels: int, pretrained: bool | str, separate_heads: bool,
                          predict_angle: bool, pyramid_channels: int, segmentation_channels: int,
-                         dropout: float) -> DenseRegNet:
+                         dropout: float, freeze_encoder_norm: bool = False) -> DenseRegNet:
     for key, value in (("pyramid_channels", pyramid_channels), ("segmentation_channels", segmentation_channels)):
         if not isinstance(value, int) or value < 1:
             raise ModelConfigError(f"model.{key} must be a positive integer, got {value!r}")
@@ -216,12 +230,13 @@ def _create_dense_regnet(encoder: str, in_channels: int, pretrained: bool | str,
         raise ModelConfigError(f"model.dropout must be in [0, 1), got {dropout!r}")
     backbone, positions, channels = create_encoder(encoder, in_channels, pretrained)
     return DenseRegNet(backbone, positions, channels, in_channels, bool(separate_heads), bool(predict_angle),
-                       pyramid_channels, segmentation_channels, float(dropout))
+                       pyramid_channels, segmentation_channels, float(dropout), bool(freeze_encoder_norm))
 
 
 def build_dense_regnet(encoder: str = "convnext_base", in_channels: int = 4, pretrained: bool | str = False,
                        separate_heads: bool = True, predict_angle: bool = True, pyramid_channels: int = 256,
-                       segmentation_channels: int = 128, dropout: float = 0.2) -> DenseRegNet:
+                       segmentation_channels: int = 128, dropout: float = 0.2,
+                       freeze_encoder_norm: bool = False) -> DenseRegNet:
     """Build DenseRegNet; the ``_target_`` of every conf/model/*.yaml.
 
     Args:
@@ -234,12 +249,14 @@ def build_dense_regnet(encoder: str = "convnext_base", in_channels: int = 4, pre
         predict_angle: regress the orientation field at all.
         pyramid_channels, segmentation_channels: FPN widths (paper: 256, 128).
         dropout: Dropout2d probability after the decoder merge (paper: 0.2).
+        freeze_encoder_norm: keep the encoder's BatchNorm statistics fixed while training
+            (small batches; see :class:`DenseRegNet`).
 
     Raises:
         ModelConfigError (a ValueError) naming the offending ``model.<key>``.
     """
     return _create_dense_regnet(encoder, in_channels, pretrained, separate_heads, predict_angle,
-                                pyramid_channels, segmentation_channels, dropout)
+                                pyramid_channels, segmentation_channels, dropout, freeze_encoder_norm)
 
 
 # ----------------------------------------------------------------------------- variants (plain data)
