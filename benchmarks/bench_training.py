@@ -160,7 +160,7 @@ def bench_inference(model_name: str, size: int, repeats: int) -> dict[str, float
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (1080, 1920, 3), dtype=np.uint8)
     depth = rng.uniform(600, 1200, (1080, 1920)).astype(np.float32)
-    x = detector.preprocess(rgb, depth)
+    x = detector.preprocess(rgb, depth).contiguous(memory_format=torch.channels_last)  # the detector's layout
     with torch.no_grad():
         bare = median_time(lambda: model(x), repeats=repeats, warmup=1)
         full = median_time(lambda: detector.predict(rgb, depth), repeats=repeats, warmup=1)

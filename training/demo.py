@@ -159,7 +159,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     model, state = build_model_from_checkpoint(checkpoint)
     detector = GraspPointDetector.from_checkpoint(checkpoint)
     data = state["data"]
-    dataset_args = {"size": data["size"], "channels": data["channels"], "max_depth_m": data["max_depth_m"]}
+    dataset_args = {"size": data["size"], "channels": data["channels"], "max_depth_m": data["max_depth_m"],
+                    "depth_encoding": data.get("depth_encoding", "absolute")}
     calibration = TowelDataset(train_root, split="all", limit=int(cfg.calibration_images), **dataset_args)
     candidate = float(cfg.candidate_threshold)
     train_results, _ = evaluate_split(model, detector.localizer, calibration, "cpu", candidate, None, candidate)

@@ -112,7 +112,7 @@ def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device
     loader = DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate)
     predictions: dict[str, ImagePrediction] = {}
     for batch in loader:
-        outputs = model(batch["image"].to(device))
+        outputs = model(batch["image"].to(device).contiguous(memory_format=torch.channels_last))
         heatmap = localizer(outputs["direction"][:, :2].float())
         for key, original, decoded in zip(batch["key"], batch["original_size"],
                                           decode_outputs(outputs, heatmap, threshold, peak_options)):
@@ -168,20 +168,24 @@ class GraspPointDetector:
     Args:
         model: DenseRegNet in eval mode (ignored with an ONNX ``runner``).
         localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W).
-        size: training (height, width); channels: "rgb" or "rgbd"; max_depth_m: depth scale.
+        size: training (height, width); channels: "rgb" or "rgbd"; max_depth_m and
+            depth_encoding: the training data's depth input (dataset_contract.depth).
         threshold: minimum heatmap score of a detection.
         runner: optional ONNX runner replacing model + localizer.
     """
 
     def __init__(self, model: nn.Module | None, localizer: nn.Module | None, size: int | Sequence[int],
                  channels: str, max_depth_m: float = 2.0, threshold: float = 0.1, device: str | torch.device = "cpu",
-                 peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None) -> None:
+                 peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None,
+                 depth_encoding: str = "absolute") -> None:
         self.device = torch.device(device)
-        self.model = model.to(self.device).eval() if model is not None else None
+        # NHWC: 1.4x faster for the CPU demo model, 1.05x for ConvNeXt-B at 768 (this CPU).
+        self.model = model.to(self.device, memory_format=torch.channels_last).eval() if model is not None else None
         self.localizer = localizer.to(self.device).eval() if localizer is not None else None
         self.size = as_size(size)
         self.channels = channels
         self.max_depth_m = float(max_depth_m)
+        self.depth_encoding = depth_encoding
         self.threshold = float(threshold)
         self.peak_options = peak_options
         self.runner = runner
@@ -215,7 +219,8 @@ class GraspPointDetector:
             runner = OnnxDenseRegNet(onnx_path or Path(path).with_suffix(".onnx"))
         return cls(model, localizer_module, size=data["size"], channels=data["channels"],
                    max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
-                   peak_options=peak_options, runner=runner)
+                   peak_options=peak_options, runner=runner,
+                   depth_encoding=data.get("depth_encoding", "absolute"))
 
     @staticmethod
     def _localizer(localizer: str | nn.Module | None, checkpoint: str | None, config: dict[str, Any]) -> nn.Module:
@@ -237,7 +242,7 @@ class GraspPointDetector:
             depth = np.asarray(depth)
             if depth.shape != rgb.shape[:2]:
                 raise ValueError(f"depth shape {depth.shape} does not match the image {rgb.shape[:2]}")
-            depth_input = prepare_depth(depth, self.size, self.max_depth_m)
+            depth_input = prepare_depth(depth, self.size, self.max_depth_m, self.depth_encoding)
         return to_input_tensor(resize_rgb(rgb, self.size), depth_input)[None]
 
     @torch.no_grad()
@@ -245,7 +250,7 @@ class GraspPointDetector:
         """(B, C, h, w) -> (DenseRegNet outputs, heatmap (B, 1, h, w))."""
         if self.runner is not None:
             return self.runner(image)
-        outputs = self.model(image.to(self.device))
+        outputs = self.model(image.to(self.device).contiguous(memory_format=torch.channels_last))
         return outputs, self.localizer(outputs["direction"][:, :2].float())
 
     @torch.no_grad()

@@ -111,7 +111,8 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
     for split in splits:
         try:
             dataset = TowelDataset(dataset_root, split=split, size=detector.size, channels=detector.channels,
-                                   max_depth_m=detector.max_depth_m, with_targets=False)
+                                   max_depth_m=detector.max_depth_m, depth_encoding=detector.depth_encoding,
+                                   with_targets=False)
         except DatasetError as exc:
             if "selects no samples" in str(exc):
                 continue

@@ -1,6 +1,7 @@
 # A simgen dataset in the canonical layout (paper: 12,000 images at 512x512, RGB-D).
 # Validation uses a second synthetic dataset when val.root is set (val: null disables it).
 channels: rgbd
+depth_encoding: absolute   # absolute (paper: metres / max_depth_m) | table_height (height above the fitted table)
 size: 512
 train:
   _target_: training.data.TowelDataset
@@ -10,6 +11,7 @@ train:
   channels: ${data.channels}
   seed: ${seed}
   max_depth_m: 2.0
+  depth_encoding: ${data.depth_encoding}
   cache_dir: null
   limit: null
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)

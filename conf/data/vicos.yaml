@@ -1,6 +1,7 @@
 # The real ViCoS Towel Dataset: paper train split for training, test split for validation;
 # 1920x1080 images resized (anisotropically) to 768x768, as the paper.
 channels: rgbd
+depth_encoding: absolute   # absolute (paper: metres / max_depth_m) | table_height (height above the fitted table)
 size: 768
 train:
   _target_: training.data.TowelDataset
@@ -10,6 +11,7 @@ train:
   channels: ${data.channels}
   seed: ${seed}
   max_depth_m: 2.0
+  depth_encoding: ${data.depth_encoding}
   cache_dir: null
   limit: null
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
@@ -30,6 +32,7 @@ val:
   channels: ${data.channels}
   seed: ${seed}
   max_depth_m: 2.0
+  depth_encoding: ${data.depth_encoding}
   cache_dir: null
   limit: null
   augmentation: null

@@ -1,6 +1,7 @@
 # @package _global_
 # CPU-scale training (used by training.demo): ImageNet MobileNetV2 (offline weights),
-# RGB-D at 256x256, a time budget, a higher learning rate for a short run.
+# RGB-D at 256x256 with depth as height above the table, a time budget, a higher learning
+# rate for a short run.
 defaults:
   - override /model: mobilenetv2
   - override /data: synthetic
@@ -8,16 +9,20 @@ defaults:
 name: cpu_demo
 data:
   size: 256
+  # Not the paper's absolute depth: on the same 1000/100 demo images, held-out F1@20 went
+  # from 0.821 (absolute) to 0.844 (see dataset_contract/depth.py for why).
+  depth_encoding: table_height
   train:
     cache_dir: ${run_dir}/cache
-    geometric:            # a few hundred images must generalise: add flips and transposition
+    geometric:            # a thousand images must generalise: add flips and transposition
       _target_: training.data.GeometricAugmentation
 optim:
   optimizer:
     lr: 5.0e-4
 trainer:
-  # Sized so the poly schedule runs to its end inside the budget (~0.5 s per batch of 4 with
-  # 2 threads and channels_last): a run cut off by max_minutes would stop with the LR still high.
+  # Sized so the poly schedule runs to its end inside the budget (~0.45 s per batch of 4 with
+  # 2 threads and channels_last: 7 epochs of 1000 images took 13.5 min): a run cut off by
+  # max_minutes would stop with the learning rate still high.
   epochs: 7
   num_workers: 1
   max_minutes: 16

@@ -27,9 +27,12 @@ CACHE_VERSION = 1
 
 
 def cache_fingerprint(root: Path, keys: Sequence[str], size: tuple[int, int], with_depth: bool,
-                      max_depth_m: float) -> str:
-    text = json.dumps({"version": CACHE_VERSION, "root": str(Path(root).resolve()), "keys": list(keys),
-                       "size": list(size), "depth": with_depth, "max_depth_m": max_depth_m})
+                      max_depth_m: float, depth_encoding: str = "absolute") -> str:
+    description = {"version": CACHE_VERSION, "root": str(Path(root).resolve()), "keys": list(keys),
+                   "size": list(size), "depth": with_depth, "max_depth_m": max_depth_m}
+    if depth_encoding != "absolute":  # keeps the names of existing absolute-depth caches
+        description["depth_encoding"] = depth_encoding
+    text = json.dumps(description)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 

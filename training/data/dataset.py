@@ -17,6 +17,7 @@ import torch
 from torch.utils.data import Dataset
 
 from dataset_contract import DatasetError, Sample, filter_samples, load_depth_mm, load_rgb, open_dataset
+from dataset_contract.depth import DEPTH_ENCODINGS
 from dataset_contract.split_config import load_split, split_from_config
 from dataset_contract.splits import Split
 from training.data.augmentation import GeometricAugmentation, PaperAugmentation, sample_generator
@@ -48,6 +49,8 @@ class TowelDataset(Dataset):
         geometric: optional flips/transposition (not in the paper; the CPU demo uses it).
         seed: seed of the per-sample augmentation generators.
         max_depth_m: depth mapped to 1.0 (see dataset_contract.normalise_depth).
+        depth_encoding: "absolute" (the paper: metres / max_depth_m) or "table_height"
+            (height above the fitted table plane; see dataset_contract.depth).
         cache_dir: folder for a disk cache of resized inputs (None: decode every time).
         limit: keep only the first ``limit`` samples (quick runs, tests).
         with_targets: compute the dense training targets (off for pure inference).
@@ -65,9 +68,12 @@ class TowelDataset(Dataset):
                  size: int | Sequence[int] = 512, channels: str = "rgbd",
                  augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
                  cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
-                 geometric: GeometricAugmentation | None = None) -> None:
+                 geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute") -> None:
         if channels not in CHANNEL_MODES:
             raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
+        if depth_encoding not in DEPTH_ENCODINGS:
+            raise ValueError(f"data depth_encoding must be one of {list(DEPTH_ENCODINGS)}, got {depth_encoding!r}")
+        self.depth_encoding = depth_encoding
         self.root = Path(root)
         self.split = resolve_split(split)
         self.size = as_size(size)
@@ -117,12 +123,12 @@ class TowelDataset(Dataset):
             if depth_mm.shape != original:
                 raise DatasetError(sample.depth_path, f"depth is {depth_mm.shape[1]}x{depth_mm.shape[0]} but the "
                                                       f"image is {original[1]}x{original[0]}")
-            depth = prepare_depth(depth_mm, self.size, self.max_depth_m)
+            depth = prepare_depth(depth_mm, self.size, self.max_depth_m, self.depth_encoding)
         return resize_rgb(rgb, self.size), depth, original
 
     def _open_cache(self, cache_dir: Path) -> ResizedImageCache:
         keys = [s.key for s in self.samples]
-        name = cache_fingerprint(self.root, keys, self.size, self.use_depth, self.max_depth_m)
+        name = cache_fingerprint(self.root, keys, self.size, self.use_depth, self.max_depth_m, self.depth_encoding)
         cache = ResizedImageCache(cache_dir / name)
         sizes_file = cache.folder / "original_sizes.npy"
         if not cache.complete:

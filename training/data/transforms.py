@@ -14,8 +14,9 @@ import cv2
 import numpy as np
 import torch
 
-from dataset_contract import approach_angle, normalise_depth
+from dataset_contract import approach_angle
 from dataset_contract.angles import scale_angles
+from dataset_contract.depth import encode_depth
 
 
 def as_size(size: int | Sequence[int]) -> tuple[int, int]:
@@ -49,9 +50,11 @@ def resize_depth(depth_normalised: np.ndarray, size: tuple[int, int]) -> np.ndar
     return cv2.resize(depth_normalised.astype(np.float32), (width, height), interpolation=interpolation)
 
 
-def prepare_depth(depth_mm: np.ndarray, size: tuple[int, int], max_depth_m: float) -> np.ndarray:
-    """Raw depth in millimetres -> network depth in [0, 1] at ``size`` (the paper's rule)."""
-    return resize_depth(normalise_depth(depth_mm, max_depth_m=max_depth_m), size)
+def prepare_depth(depth_mm: np.ndarray, size: tuple[int, int], max_depth_m: float,
+                  encoding: str = "absolute") -> np.ndarray:
+    """Raw depth in millimetres -> network depth in [0, 1] at ``size``
+    (``encoding``: "absolute", the paper's rule, or "table_height"; dataset_contract.depth)."""
+    return resize_depth(encode_depth(depth_mm, encoding=encoding, max_depth_m=max_depth_m), size)
 
 
 def scale_points(points: np.ndarray, original_size: tuple[int, int], size: tuple[int, int]) -> np.ndarray:
