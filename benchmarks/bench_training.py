@@ -6,7 +6,9 @@ run so that the ratios compare like with like on a shared, noisy machine.
 1. Loop overhead: ``Trainer.fit`` (real loader with workers, augmentation, targets,
    AMP/scaler plumbing, scheduler, TensorBoard logging, progress bar) per step, against a
    bare forward + loss + backward + Adam step on a batch already in memory, same batch
-   size. Target: at most 10 % overhead.
+   size and memory format. Target: at most 10 % overhead. The loader's start-up (worker
+   processes and their first batch, once per run since workers persist across epochs)
+   is measured apart and printed.
 2. Data throughput: batches/s the DataLoader delivers alone (same workers, augmentation
    and targets) against the batches/s a bare training step consumes. Target: >= 5x.
 3. End-to-end inference: ``GraspPointDetector.predict`` on a full-HD RGB-D frame
@@ -127,19 +129,29 @@ def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: in
                        log_every_steps=20, image_log_every_steps=0, progress=True)
 
     # Alternate bare and loop segments (the machine is shared: interleaving makes the
-    # ratio robust to load that changes over the run); medians of per-step times.
+    # ratio robust to load that changes over the run). Each fit() starts DataLoader workers
+    # and waits for their first batch, a once-per-run cost; a 1-step and an N-step segment
+    # per round separate it from the per-step cost: step = (T_N - T_1) / (N - 1).
     warm = trainer(workdir / "run", max_steps=3)
     warm.fit()
-    done, bare_times, loop_times = 3, [], []
-    for _ in range(rounds):
-        bare_times.append(median_time(bare_step, repeats=steps, warmup=1))
-        segment = trainer(workdir / "run", max_steps=done + steps)  # resumes where the last segment stopped
+    done, bare_times, loop_times, startups = 3, [], [], []
+
+    def timed_segment(count: int) -> float:
+        nonlocal done
+        segment = trainer(workdir / "run", max_steps=done + count)  # resumes where the last one stopped
         start = time.perf_counter()
         segment.fit()
-        loop_times.append((time.perf_counter() - start - _save_cost(segment)) / steps)
-        done += steps
+        done += count
+        return time.perf_counter() - start - _save_cost(segment)
+
+    for _ in range(rounds):
+        bare_times.append(median_time(bare_step, repeats=steps, warmup=1))
+        one, many = timed_segment(1), timed_segment(steps)
+        loop_times.append((many - one) / (steps - 1))
+        startups.append(one - loop_times[-1])
     return {"bare_step_s": statistics.median(bare_times), "loop_step_s": statistics.median(loop_times),
-            "data_batches_per_s": data_batches_per_s, "consumed_batches_per_s": 1.0 / statistics.median(bare_times)}
+            "startup_s": statistics.median(startups), "data_batches_per_s": data_batches_per_s,
+            "consumed_batches_per_s": 1.0 / statistics.median(bare_times)}
 
 
 def _save_cost(trainer) -> float:
@@ -185,6 +197,8 @@ def main() -> None:
     print(f"bare train step        {1000 * t['bare_step_s']:8.1f} ms")
     print(f"Trainer loop step      {1000 * t['loop_step_s']:8.1f} ms   overhead {100 * overhead:+.1f} % "
           f"(target <= 10 %)")
+    print(f"loader start-up        {1000 * t['startup_s']:8.1f} ms once per fit() (workers persist across epochs; "
+          f"the first batch waits for them)")
     print(f"data pipeline          {t['data_batches_per_s']:8.2f} batches/s vs {t['consumed_batches_per_s']:.2f} "
           f"consumed -> {data_ratio:.1f}x (target >= 5x)")
     cases = [("mobilenetv2", 256)] + ([] if args.skip_paper_inference else [("convnext_base", 768)])

@@ -26,6 +26,9 @@ def build_loader(dataset: TowelDataset, batch_size: int, shuffle: bool, seed: in
 
     The loader has its own generator, so creating its iterator never draws from the global
     torch RNG (which dropout uses): resuming mid-run then replays the same dropout masks.
+    Workers persist across epochs: restarting them cost about a second per epoch here
+    (12 % of the steps of a 16-step epoch), and nothing in them depends on the epoch, since
+    the sampler runs in the main process and augmentation is keyed by (seed, epoch, index).
     """
     sampler = EpochSampler(len(dataset), shuffle=shuffle, seed=seed, rank=rank, world_size=world_size,
                            drop_last=drop_last)
@@ -33,6 +36,6 @@ def build_loader(dataset: TowelDataset, batch_size: int, shuffle: bool, seed: in
     generator.manual_seed(seed)
     loader = DataLoader(dataset, batch_size=batch_size, sampler=sampler, num_workers=num_workers,
                         collate_fn=collate, drop_last=drop_last, worker_init_fn=seed_worker,
-                        generator=generator, persistent_workers=False,
+                        generator=generator, persistent_workers=num_workers > 0,
                         pin_memory=torch.cuda.is_available(), prefetch_factor=4 if num_workers > 0 else None)
     return loader, sampler
