@@ -26,6 +26,7 @@ train_overrides: [experiment=cpu_demo]
 calibration_images: 100     # training images used to pick the detection threshold
 candidate_threshold: 0.05   # peaks kept for the threshold sweep
 gallery_images: 16
+report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the report's breakdown table
 
 hydra:
   run:

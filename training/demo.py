@@ -76,7 +76,7 @@ def evaluate_split(model, localizer, dataset, device: str, threshold: float, eva
 
 def format_report(sections: dict[str, Any]) -> str:
     """report.md from the collected numbers (tables come from the evaluation package)."""
-    from evaluation.tables import ablation_table, methods_table
+    from evaluation.tables import ablation_table, methods_table, tag_table
 
     m = sections["test_native"]["metrics"]
     lines = [
@@ -99,6 +99,7 @@ def format_report(sections: dict[str, Any]) -> str:
         f"Best F1@20px over the threshold sweep on the test set (an oracle, not the headline): "
         f"{100 * m.get('best_f1@20px', float('nan')):.1f} % at s={m.get('best_f1_threshold@20px', float('nan')):.3f}.",
         "",
+        *_breakdown_section(sections["test_native"], sections.get("report_tags", ()), tag_table),
         "## Precision-recall (test, native resolution)",
         "",
         "![PR curve](pr_curve.png)",
@@ -119,6 +120,16 @@ def format_report(sections: dict[str, Any]) -> str:
               f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']}.", "",
               "Command: `make demo` (= `python -m training.demo`; Hydra overrides as in conf/demo.yaml).", ""]
     return "\n".join(lines)
+
+
+def _breakdown_section(results: dict[str, Any], tags: Sequence[str], tag_table) -> list[str]:
+    """Markdown lines of the test results by simgen tag (crumple mode, visible corners, ...):
+    where the detector fails, not just how often."""
+    present = [tag for tag in tags if tag in results.get("by_tag", {})]
+    if not present:
+        return []
+    return ["## Where it fails (test, native resolution)", "",
+            tag_table({"test (native)": results}, tags=present).render("markdown")]
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
@@ -187,6 +198,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         "train_minutes": float(train_state.get("elapsed_seconds", 0.0)) / 60,
         "model": state["model_config"].get("encoder"), "channels": data["channels"],
         "train_size": "x".join(str(v) for v in data["size"]),
+        "report_tags": list(cfg.get("report_tags") or []),
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],
