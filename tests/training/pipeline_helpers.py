@@ -43,11 +43,12 @@ def compose_config(config_name: str, overrides: list[str]):
 
 def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 2, batch_size: int = 4,
                  max_steps: int | None = None, augment: bool = True, val_root: Path | None = None,
-                 model_config: dict | None = None, lr: float = 1e-3, channels: str = "rgbd", **kwargs) -> Trainer:
+                 model_config: dict | None = None, lr: float = 1e-3, channels: str = "rgbd",
+                 depth_encoding: str = "absolute", **kwargs) -> Trainer:
     """A Trainer on a tiny model, seeded so two calls build identical runs."""
     config = model_config or tiny_model_config()
     torch.manual_seed(0)
-    train_set = TowelDataset(train_root, size=size, channels=channels, seed=0,
+    train_set = TowelDataset(train_root, size=size, channels=channels, seed=0, depth_encoding=depth_encoding,
                              augmentation=PaperAugmentation() if augment else None)
     val_set = TowelDataset(val_root, size=size, channels=channels) if val_root else None
     defaults = {"device": "cpu", "eval_size": None, "progress": False, "tensorboard": False, "peak_threshold": 0.3,

@@ -73,6 +73,23 @@ def test_detector_runs_at_the_training_scale(checkpoint):
         detector.predict(rgb, depth[:10])
 
 
+def test_checkpoint_carries_the_depth_encoding_to_the_detector(tmp_path):
+    """A model trained on height above the table gets the same encoding at inference."""
+    from dataset_contract.depth import encode_depth
+    from training.data.transforms import resize_depth
+
+    root = write_shapes_dataset(tmp_path / "shapes", count=4, size=48)
+    make_trainer(tmp_path / "run", root, size=32, max_steps=1, depth_encoding="table_height").fit()
+    detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", localizer="voting")
+    assert detector.depth_encoding == "table_height"
+    rgb = np.zeros((48, 64, 3), dtype=np.uint8)
+    depth = np.full((48, 64), 800.0, dtype=np.float32)
+    depth[10:20, 10:30] -= 20.0  # 2 cm above the table
+    expected = resize_depth(encode_depth(depth, "table_height"), (32, 32))
+    assert torch.allclose(detector.preprocess(rgb, depth)[0, 3], torch.from_numpy(expected))
+    assert float(detector.preprocess(rgb, depth)[0, 3].max()) > 0.6  # absolute depth would read 0.39
+
+
 def test_predict_cli_on_a_dataset_and_on_a_plain_folder(tmp_path, checkpoint):
     dataset = write_shapes_dataset(tmp_path / "data", count=3, size=40)
     cfg = compose_config("predict", [f"checkpoint={checkpoint}", f"input={dataset}", f"out={tmp_path / 'out1'}",
