@@ -49,7 +49,7 @@ def fit_table_plane(depth_mm: np.ndarray) -> np.ndarray | None:
     keep = valid_depth(z)
     if int(keep.sum()) < 3:
         return None
-    design = np.stack([u[keep], v[keep], np.ones(int(keep.sum()))], axis=1).astype(np.float64)
+    design = np.stack([u[keep], v[keep], np.ones(int(keep.sum()))], axis=1)  # float64 (the ones column)
     depth = z[keep]
     coefficients = None
     inliers = np.ones(depth.size, dtype=bool)

@@ -97,7 +97,7 @@ class SceneSpec:
     physics: PhysicsConfig
     shadow_size: int
     multisamples: int
-    shadow_clip: float = 1.0
+    shadow_clip: float
 
 
 class Scene:

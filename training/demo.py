@@ -151,7 +151,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
 
     from evaluation.overlays import write_gallery
     from evaluation.plots import plot_pr_curve
-    from training.checkpoint import build_model_from_checkpoint
+    from training.checkpoint import load_checkpoint
     from training.data import TowelDataset
     from training.inference import GraspPointDetector
     from training.train import run as train_run
@@ -167,11 +167,11 @@ def run(cfg: DictConfig) -> dict[str, Any]:
 
     t = time.monotonic()
     checkpoint = run_dir / "last.pt"
-    model, state = build_model_from_checkpoint(checkpoint)
     detector = GraspPointDetector.from_checkpoint(checkpoint)
-    data = state["data"]
-    dataset_args = {"size": data["size"], "channels": data["channels"], "max_depth_m": data["max_depth_m"],
-                    "depth_encoding": data.get("depth_encoding", "absolute")}
+    model = detector.model
+    state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
+    dataset_args = {"size": detector.size, "channels": detector.channels, "max_depth_m": detector.max_depth_m,
+                    "depth_encoding": detector.depth_encoding}
     calibration = TowelDataset(train_root, split="all", limit=int(cfg.calibration_images), **dataset_args)
     candidate = float(cfg.candidate_threshold)
     train_results, _ = evaluate_split(model, detector.localizer, calibration, "cpu", candidate, None, candidate)
@@ -196,8 +196,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         "num_train": len(open_dataset(train_root)), "image_size": f"{first[1]}x{first[0]}", "threshold": threshold,
         "timings": timings, "train_steps": int(train_state["step"]),
         "train_minutes": float(train_state.get("elapsed_seconds", 0.0)) / 60,
-        "model": state["model_config"].get("encoder"), "channels": data["channels"],
-        "train_size": "x".join(str(v) for v in data["size"]),
+        "model": state["model_config"].get("encoder"), "channels": detector.channels,
+        "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []),
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
