@@ -26,6 +26,10 @@ SPLITS = ("train", "test", "all")
 SPLIT_BINS = 12
 TOWEL_FAMILIES = ("plain_white", "plain_pastel", "checkered", "stripes", "waffle", "linen")
 TABLE_FAMILIES = ("wood", "tablecloth", "plain_desk", "poster")
+FLOOR_FAMILIES = ("floor_planks", "floor_tiles", "floor_carpet", "floor_concrete")
+WALL_FAMILIES = ("wall_paint", "wall_stripes", "wall_pattern", "wall_brick")
+PAPER_FAMILIES = ("paper_printed", "paper_ruled")
+BOOK_FAMILIES = ("book_cover",)
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
 
 
@@ -59,6 +63,25 @@ def value_noise(rng: np.random.Generator, res: int, cells: int) -> np.ndarray:
     f = f * f * (3 - 2 * f)
     a, b = g[i0][:, i0], g[i0][:, i0 + 1]
     c, d = g[i0 + 1][:, i0], g[i0 + 1][:, i0 + 1]
+    top = a + (b - a) * f[None, :]
+    bottom = c + (d - c) * f[None, :]
+    return top + (bottom - top) * f[:, None]
+
+
+def periodic_noise(rng: np.random.Generator, res: int, cells: int) -> np.ndarray:
+    """Tileable value noise in [0, 1], (res, res): the lattice wraps, so column 0 continues column res-1.
+
+    Why: textures repeated with ``texrepeat`` (table, floor, wall) must not show a seam.
+    """
+    cells = max(1, int(cells))
+    g = rng.random((cells, cells))
+    s = np.arange(res) * (cells / res)
+    i0 = s.astype(int) % cells
+    i1 = (i0 + 1) % cells
+    f = s - np.floor(s)
+    f = f * f * (3 - 2 * f)
+    a, b = g[i0][:, i0], g[i0][:, i1]
+    c, d = g[i1][:, i0], g[i1][:, i1]
     top = a + (b - a) * f[None, :]
     bottom = c + (d - c) * f[None, :]
     return top + (bottom - top) * f[:, None]
@@ -200,12 +223,204 @@ def object_texture(rng: np.random.Generator, res: int, split: str) -> np.ndarray
     return _to_uint8(img * _grain(rng, res, 0.06))
 
 
+# ----------------------------------------------------------------------------- room roles
+_LETTERS = "abcdefghijklmnopqrstuvwxyz"
+
+
+def _words(rng: np.random.Generator, n: int) -> str:
+    """Random lower-case pseudo-words: print that reads as text from afar without real content."""
+    return " ".join("".join(_LETTERS[i] for i in rng.integers(0, 26, rng.integers(2, 9))) for _ in range(n))
+
+
+def _ink(rgb: np.ndarray) -> tuple[int, int, int]:
+    """An RGB colour in [0, 1] as the 8-bit tuple cv2's drawing calls take (they draw on uint8 only)."""
+    return tuple(int(round(255 * float(np.clip(c, 0, 1)))) for c in rgb)
+
+
+def floor_planks(rng, res, split):
+    """Wooden floor boards: whole boards per texture period, so the tile repeats seamlessly."""
+    xx, yy = _grid(res)
+    boards = int(round(split_uniform(rng, 3.0, 9.0, split)))
+    row = np.floor(yy * boards)
+    offset = rng.random(boards)[row.astype(int)]
+    grain = 0.5 + 0.5 * np.sin(2 * np.pi * (yy * boards * rng.integers(3, 7) + 0.6 * periodic_noise(rng, res, 4)))
+    hue = split_uniform(rng, 0.03, 0.13, split)
+    light = hsv(hue, split_uniform(rng, 0.3, 0.7, split), split_uniform(rng, 0.45, 0.9, split))
+    per_board = 0.85 + 0.3 * rng.random(boards)[row.astype(int)]
+    img = _mix(light, light * 0.7, 0.6 * grain ** 2 + 0.4 * periodic_noise(rng, res, 32)) * per_board[..., None]
+    gap = ((yy * boards) % 1.0 < 0.03) | (((xx + offset) % 1.0) < 0.006)
+    img[gap] *= 0.55
+    return img
+
+
+def floor_tiles(rng, res, split):
+    """Square ceramic tiles with grout lines; the tile count divides the texture so it tiles."""
+    xx, yy = _grid(res)
+    n = int(round(split_uniform(rng, 2.0, 8.0, split)))
+    base = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.0, 0.35, split),
+               split_uniform(rng, 0.5, 0.95, split))
+    cell = (np.floor(xx * n) + n * np.floor(yy * n)).astype(int)
+    per_tile = 0.9 + 0.15 * rng.random(n * n)[cell]
+    if rng.random() < 0.4:  # checkerboard of two tile colours
+        per_tile = per_tile * np.where((np.floor(xx * n) + np.floor(yy * n)) % 2 == 0, 1.0, rng.uniform(0.4, 0.8))
+    img = base[None, None] * per_tile[..., None] * (1 - 0.05 * periodic_noise(rng, res, 16))[..., None]
+    grout = ((xx * n) % 1.0 < 0.025) | ((yy * n) % 1.0 < 0.025)
+    img[grout] = hsv(rng.random(), 0.05, rng.uniform(0.4, 0.8))
+    return img
+
+
+def floor_carpet(rng, res, split):
+    """Short-pile carpet: a base colour with dense fibre speckle and soft mottling."""
+    base = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.1, 0.6, split),
+               split_uniform(rng, 0.25, 0.8, split))
+    mottle = 0.85 + 0.3 * periodic_noise(rng, res, int(split_uniform(rng, 4, 16, split)))
+    return base[None, None] * mottle[..., None] * _grain(rng, res, 0.35)
+
+
+def floor_concrete(rng, res, split):
+    """Grey screed or concrete: low-saturation mottled grey."""
+    base = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.0, 0.1, split),
+               split_uniform(rng, 0.35, 0.8, split))
+    n = 0.6 * periodic_noise(rng, res, 8) + 0.4 * periodic_noise(rng, res, 32)
+    return base[None, None] * (0.8 + 0.35 * n)[..., None] * _grain(rng, res, 0.12)
+
+
+def wall_paint(rng, res, split):
+    """Painted wall: mostly light, with a faint roller texture."""
+    base = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.0, 0.35, split),
+               split_uniform(rng, 0.65, 0.98, split))
+    return base[None, None] * (0.95 + 0.05 * periodic_noise(rng, res, 24))[..., None] * _grain(rng, res, 0.04)
+
+
+def wall_stripes(rng, res, split):
+    """Striped wallpaper, a whole number of stripes per texture period."""
+    xx, _ = _grid(res)
+    n = int(round(split_uniform(rng, 3.0, 16.0, split)))
+    width = split_uniform(rng, 0.2, 0.7, split)
+    c1 = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.1, 0.6, split), split_uniform(rng, 0.5, 0.95, split))
+    c2 = c1 * rng.uniform(0.75, 0.95)
+    return _mix(c1, c2, ((xx * n) % 1.0 < width).astype(np.float64)) * _grain(rng, res, 0.05)
+
+
+def wall_pattern(rng, res, split):
+    """Wallpaper with a repeated motif (dots or diamonds) on a lattice that divides the texture."""
+    xx, yy = _grid(res)
+    n = int(round(split_uniform(rng, 3.0, 12.0, split)))
+    fx, fy = (xx * n) % 1.0 - 0.5, ((yy * n + 0.5 * (np.floor(xx * n) % 2)) % 1.0) - 0.5
+    r = split_uniform(rng, 0.1, 0.35, split)
+    m = (np.abs(fx) + np.abs(fy) < r) if rng.random() < 0.5 else (fx ** 2 + fy ** 2 < r * r)
+    c1 = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.05, 0.4, split),
+             split_uniform(rng, 0.7, 0.98, split))
+    c2 = hsv(rng.random(), rng.uniform(0.2, 0.8), rng.uniform(0.3, 0.8))
+    return _mix(c1, c2, m.astype(np.float64)) * _grain(rng, res, 0.04)
+
+
+def wall_brick(rng, res, split):
+    """Running-bond brick with mortar, whole bricks per period so it tiles."""
+    xx, yy = _grid(res)
+    rows = int(round(split_uniform(rng, 6.0, 16.0, split)))
+    rows += rows % 2  # the half-brick offset alternates, so an even row count tiles vertically
+    cols = max(2, rows // 3)
+    r = np.floor(yy * rows)
+    u = (xx * cols + 0.5 * (r % 2)) % cols
+    brick_id = (r * cols + np.floor(u)).astype(int)
+    base = hsv(split_uniform(rng, 0.0, 0.08, split), split_uniform(rng, 0.35, 0.75, split),
+               split_uniform(rng, 0.35, 0.75, split))
+    per = 0.8 + 0.35 * rng.random(rows * cols)[brick_id]
+    img = base[None, None] * per[..., None] * (0.85 + 0.3 * periodic_noise(rng, res, 32))[..., None]
+    mortar = ((yy * rows) % 1.0 < 0.1) | ((u % 1.0) < 0.04)
+    img[mortar] = hsv(0.1, 0.05, rng.uniform(0.55, 0.85))
+    return img
+
+
+def paper_printed(rng, res, split):
+    """A printed sheet: white/cream page, margins, a heading and lines of (pseudo-)text."""
+    import cv2
+
+    paper = hsv(split_uniform(rng, 0.05, 0.2, split), split_uniform(rng, 0.0, 0.08, split),
+                split_uniform(rng, 0.88, 1.0, split))
+    img = _to_uint8(np.ones((res, res, 3)) * paper * _grain(rng, res, 0.03))
+    ink = _ink(hsv(rng.random(), rng.uniform(0, 0.3), rng.uniform(0.0, 0.25)))
+    scale = split_uniform(rng, 0.22, 0.45, split) * res / 256
+    line_h = max(3, int(28 * scale))
+    margin = int(res * rng.uniform(0.06, 0.14))
+    y = margin + line_h
+    cv2.putText(img, _words(rng, 3).title(), (margin, y), cv2.FONT_HERSHEY_DUPLEX, scale * 1.8, ink,
+                max(1, int(2 * scale)), cv2.LINE_AA)
+    y += int(line_h * 1.8)
+    while y < res - margin:
+        if rng.random() < 0.12:  # paragraph break
+            y += line_h
+            continue
+        cv2.putText(img, _words(rng, 12), (margin, y), cv2.FONT_HERSHEY_SIMPLEX, scale, ink, 1, cv2.LINE_AA)
+        y += line_h
+    return img / 255.0
+
+
+def paper_ruled(rng, res, split):
+    """A ruled notebook page with a margin line and a few handwritten-looking lines."""
+    import cv2
+
+    _, yy = _grid(res)
+    paper = hsv(split_uniform(rng, 0.05, 0.2, split), split_uniform(rng, 0.0, 0.1, split),
+                split_uniform(rng, 0.88, 1.0, split))
+    img = np.ones((res, res, 3)) * paper * _grain(rng, res, 0.03)
+    n = int(round(split_uniform(rng, 14.0, 32.0, split)))
+    rule = hsv(split_uniform(rng, 0.5, 0.7, split), 0.4, 0.85)
+    img[(yy * n) % 1.0 < 0.06] = rule
+    img[:, int(res * 0.12):int(res * 0.12) + max(1, res // 200)] = hsv(0.98, 0.6, 0.9)
+    img = _to_uint8(img)
+    ink = _ink(hsv(rng.uniform(0.55, 0.7), rng.uniform(0.4, 0.9), rng.uniform(0.2, 0.5)))
+    for k in range(1, int(n * rng.uniform(0.2, 0.8))):
+        y = int(k * res / n - 2)
+        cv2.putText(img, _words(rng, 6), (int(res * 0.15), y), cv2.FONT_HERSHEY_SCRIPT_SIMPLEX,
+                    0.5 * res / n / 20, ink, 1, cv2.LINE_AA)
+    return img / 255.0
+
+
+def book_cover(rng, res, split):
+    """A book cover: a cloth/printed colour, a title, an author line and often a band or a frame."""
+    import cv2
+
+    xx, yy = _grid(res)
+    body = hsv(split_uniform(rng, 0, 1, split), split_uniform(rng, 0.2, 0.9, split),
+               split_uniform(rng, 0.2, 0.9, split))
+    img = np.ones((res, res, 3)) * body * (0.92 + 0.08 * periodic_noise(rng, res, 16))[..., None]
+    accent = hsv(rng.random(), rng.uniform(0.0, 0.8), rng.uniform(0.6, 1.0))
+    style = rng.integers(3)
+    if style == 0:  # horizontal band
+        y0 = rng.uniform(0.15, 0.55)
+        img[(yy > y0) & (yy < y0 + rng.uniform(0.1, 0.3))] = accent
+    elif style == 1:  # frame
+        w = rng.uniform(0.04, 0.08)
+        frame = ((np.abs(xx - 0.5) > 0.5 - w - 0.02) | (np.abs(yy - 0.5) > 0.5 - w - 0.02)) & \
+                (np.abs(xx - 0.5) < 0.5 - 0.02) & (np.abs(yy - 0.5) < 0.5 - 0.02)
+        img[frame] = accent
+    img = _to_uint8(img)
+    text = _ink(accent if style != 0 else (1.0 - body))
+    scale = res / 256
+    for i, (words, size) in enumerate(((2, 1.2), (1, 1.0), (2, 0.6))):
+        y = int(res * (0.25 + 0.12 * i)) if i < 2 else int(res * 0.88)
+        cv2.putText(img, _words(rng, words).upper(), (int(res * 0.1), y), cv2.FONT_HERSHEY_TRIPLEX,
+                    size * scale * 0.7, text, max(1, int(2 * scale)), cv2.LINE_AA)
+    return img / 255.0
+
+
 _TOWEL: dict[str, Callable] = {
     "plain_white": towel_plain_white, "plain_pastel": towel_plain_pastel, "checkered": towel_checkered,
     "stripes": towel_stripes, "waffle": towel_waffle, "linen": towel_linen,
 }
 _TABLE: dict[str, Callable] = {
     "wood": table_wood, "tablecloth": table_tablecloth, "plain_desk": table_plain_desk, "poster": table_poster,
+}
+
+_ROLES: dict[str, dict[str, Callable]] = {
+    "floor": {"floor_planks": floor_planks, "floor_tiles": floor_tiles, "floor_carpet": floor_carpet,
+              "floor_concrete": floor_concrete},
+    "wall": {"wall_paint": wall_paint, "wall_stripes": wall_stripes, "wall_pattern": wall_pattern,
+             "wall_brick": wall_brick},
+    "paper": {"paper_printed": paper_printed, "paper_ruled": paper_ruled},
+    "book": {"book_cover": book_cover},
 }
 
 
@@ -267,8 +482,30 @@ class TextureSource:
     def clutter(self, rng: np.random.Generator) -> tuple[str, np.ndarray]:
         return "object", object_texture(rng, self.resolution // 2, self.split)
 
+    def _role(self, rng: np.random.Generator, role: str) -> tuple[str, np.ndarray]:
+        makers = _ROLES[role]
+        names = sorted(makers)
+        family = names[rng.integers(len(names))]
+        return family, _to_uint8(makers[family](rng, self.resolution, self.split))
+
+    def floor(self, rng: np.random.Generator) -> tuple[str, np.ndarray]:
+        """A floor texture (planks, tiles, carpet, concrete), seamless when tiled: (family, uint8 (H, W, 3))."""
+        return self._role(rng, "floor")
+
+    def wall(self, rng: np.random.Generator) -> tuple[str, np.ndarray]:
+        """A wall texture (paint, striped or patterned wallpaper, brick), seamless when tiled."""
+        return self._role(rng, "wall")
+
+    def paper(self, rng: np.random.Generator) -> tuple[str, np.ndarray]:
+        """A sheet of paper (printed text or a ruled page), mapped once onto a sheet, not tiled."""
+        return self._role(rng, "paper")
+
+    def book(self, rng: np.random.Generator) -> tuple[str, np.ndarray]:
+        """A book cover with title lines, mapped once onto a cover, not tiled."""
+        return self._role(rng, "book")
+
 
 def make_family(kind: str, family: str, rng: np.random.Generator, res: int, split: str) -> np.ndarray:
-    """One texture of a named family (``kind`` is 'towel' or 'table'), uint8 (res, res, 3)."""
-    makers = _TOWEL if kind == "towel" else _TABLE
+    """One texture of a named family (``kind``: towel, table, floor, wall, paper, book), uint8 (res, res, 3)."""
+    makers = {"towel": _TOWEL, "table": _TABLE, **_ROLES}[kind]
     return _to_uint8(makers[family](rng, res, split))

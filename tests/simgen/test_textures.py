@@ -59,3 +59,16 @@ def test_user_image_folder_is_split_by_name(tmp_path):
 def test_missing_user_folder_names_the_key(tmp_path):
     with pytest.raises(FileNotFoundError, match="textures.user_image_dir"):
         user_images(tmp_path / "nope", "train")
+
+
+@pytest.mark.parametrize("role", ["floor", "wall", "paper", "book"])
+def test_room_roles_generate_deterministically(role):
+    source = TextureSource("train", 128, {"plain_white": 1.0}, {"wood": 1.0})
+    seen = set()
+    for seed in range(12):
+        name, img = getattr(source, role)(np.random.default_rng(seed))
+        assert img.shape == (128, 128, 3) and img.dtype == np.uint8 and img.std() > 0.5
+        _, again = getattr(source, role)(np.random.default_rng(seed))
+        np.testing.assert_array_equal(img, again)
+        seen.add(name)
+    assert len(seen) >= 1
