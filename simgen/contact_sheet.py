@@ -7,7 +7,12 @@ are red crosses with the reason (``self``, ``clutter``, ``frame``); a corner out
 frame is drawn clamped to the border. Looking at this sheet is how we check that every
 label sits on a towel corner and every hidden corner really is hidden.
 
-``python -m simgen.contact_sheet DATASET [count=16 columns=4 tile=256 out=PNG]``
+``python -m simgen.contact_sheet DATASET [count=16 columns=4 tile=256 out=PNG] [group_by=TAG]``
+
+With ``group_by=configuration`` (or any tag) it writes one sheet per tag value, e.g.
+``contact_sheet_configuration=fold_1x.png``, so every configuration class (or texture
+family, crumple mode ...) can be looked at on its own rather than as the few samples
+an evenly spread sheet happens to pick.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from dataset_contract.angles import approach_angle
-from dataset_contract.reader import Sample
+from dataset_contract.reader import Dataset, Sample
 
 #: Short labels for the hidden reasons of docs/formats.md.
 REASON_LABELS = {"self_occluded": "self", "occluded_by_clutter": "clutter", "out_of_frame": "frame"}
@@ -132,15 +137,57 @@ def write_contact_sheet(samples: Sequence[Sample], out_path: str | Path, columns
     return out_path
 
 
-def run(cfg: Any) -> Path:
-    """Entry of ``python -m simgen.contact_sheet``."""
+#: Group name of the samples that lack the ``group_by`` tag (they get a sheet too).
+UNTAGGED = "untagged"
+
+
+def group_by_tag(samples: Sequence[Sample], tag: str) -> dict[str, list[Sample]]:
+    """Samples by the value of ``tag`` (sorted by value; untagged ones under UNTAGGED)."""
+    groups: dict[str, list[Sample]] = {}
+    for sample in samples:
+        groups.setdefault(str(sample.tags.get(tag, UNTAGGED)), []).append(sample)
+    return dict(sorted(groups.items()))
+
+
+def grouped_sheet_path(out: str | Path, tag: str, value: str) -> Path:
+    """``out`` with ``_<tag>=<value>`` before the suffix; unsafe characters become ``_``."""
+    out = Path(out)
+    safe = "".join(c if c.isalnum() or c in "-_.=" else "_" for c in f"{tag}={value}")
+    return out.with_name(f"{out.stem}_{safe}{out.suffix}")
+
+
+def write_grouped_contact_sheets(dataset: Dataset, tag: str, out: str | Path, count: int = 16, columns: int = 4,
+                                 tile: int = 256) -> dict[str, Path]:
+    """One contact sheet per value of ``tag``, each of up to ``count`` evenly spread samples
+    of that value; returns {value: path}. Raises ValueError when no sample has the tag."""
+    groups = group_by_tag(dataset.samples, tag)
+    if set(groups) == {UNTAGGED}:
+        known = sorted({k for s in dataset.samples for k in s.tags})
+        raise ValueError(f"group_by={tag!r}: no sample has that tag; tags in this dataset: {', '.join(known)}")
+    paths = {}
+    for value, members in groups.items():
+        picked = [members[i] for i in pick_evenly(count, len(members))]
+        paths[value] = write_contact_sheet(
+            picked, grouped_sheet_path(out, tag, value), columns=columns, tile=tile,
+            title=f"{dataset.root.name}: {tag}={value}: {len(picked)} of {len(members)} images")
+    return paths
+
+
+def run(cfg: Any) -> Path | list[Path]:
+    """Entry of ``python -m simgen.contact_sheet``: one sheet, or one per tag value with ``group_by``."""
     from hydra.utils import to_absolute_path
 
     from dataset_contract.reader import open_dataset
 
     dataset = open_dataset(to_absolute_path(str(cfg.dataset)))
-    picked = [dataset[i] for i in pick_evenly(int(cfg.count), len(dataset))]
     out = Path(to_absolute_path(str(cfg.out))) if cfg.out else dataset.root / "contact_sheet.png"
+    if cfg.get("group_by"):
+        paths = list(write_grouped_contact_sheets(dataset, str(cfg.group_by), out, count=int(cfg.count),
+                                                  columns=int(cfg.columns), tile=int(cfg.tile)).values())
+        for path in paths:
+            print(path)
+        return paths
+    picked = [dataset[i] for i in pick_evenly(int(cfg.count), len(dataset))]
     path = write_contact_sheet(picked, out, columns=int(cfg.columns), tile=int(cfg.tile),
                                title=f"{dataset.root.name}: {len(picked)} of {len(dataset)} images")
     print(path)
