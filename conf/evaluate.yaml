@@ -15,6 +15,7 @@ evaluator:
   thresholds_px: [5, 10, 20]
   main_threshold_px: 20
   eval_size: [768, 768]      # (width, height); null evaluates at each image's own size
+  eval_resize: stretch       # stretch (paper: exactly eval_size) | short_side (own aspect, short side 768)
   score_threshold: null      # drop predictions below this for the operating point
   images_without_gt: score   # score | skip  (docs/evaluation.md)
   ap_thresholds_px: [2, 4, 8]

@@ -28,6 +28,7 @@ from dataset_contract.angles import angle_difference_deg, approach_angle, scale_
 from dataset_contract.errors import DatasetError
 from dataset_contract.predictions import ImagePrediction
 from dataset_contract.reader import read_image_size
+from dataset_contract.resize import check_resize_mode
 from dataset_contract.tags import STANDARD_TAGS
 from evaluation.matching import greedy_rank_flags, greedy_score_matching, match_one_to_one, pairwise_distances
 from evaluation.metrics import (
@@ -40,7 +41,7 @@ from evaluation.metrics import (
     rates,
     sweep_grid,
 )
-from evaluation.resolution import scale_factors, scale_points
+from evaluation.resolution import eval_image_size, scale_factors, scale_points
 
 #: The paper's evaluation resolution (width, height).
 PAPER_EVAL_SIZE = (768, 768)
@@ -84,6 +85,9 @@ class CornerEvaluator:
         main_threshold_px: the tau of the headline numbers (P, R, F1, errors in Table II).
         eval_size: (width, height) every image is mapped to before matching (paper
             768x768); None evaluates in each image's own pixels.
+        eval_resize: how an image reaches ``eval_size``: "stretch" (the paper: exactly
+            eval_size) or "short_side" (its own aspect, the short side at the side of a
+            square eval_size; for data trained with ``data.resize=short_side``).
         score_threshold: predictions below it are dropped for the operating-point
             metrics; None keeps all (the detector already thresholded). The sweep and AP
             always use every prediction.
@@ -98,7 +102,7 @@ class CornerEvaluator:
                  eval_size: Sequence[int] | None = PAPER_EVAL_SIZE, score_threshold: float | None = None,
                  images_without_gt: str = "score", ap_thresholds_px: Sequence[float] = (2, 4, 8),
                  breakdown_tags: Sequence[str] | None = STANDARD_TAGS, max_sweep_thresholds: int = 1000,
-                 max_curve_points: int = 500) -> None:
+                 max_curve_points: int = 500, eval_resize: str = "stretch") -> None:
         self.thresholds_px = tuple(float(t) for t in thresholds_px)
         if not self.thresholds_px or any(t <= 0 for t in self.thresholds_px):
             raise ValueError(f"thresholds_px must be positive numbers, got {list(thresholds_px)}")
@@ -109,6 +113,9 @@ class CornerEvaluator:
         if eval_size is not None and (len(eval_size) != 2 or min(eval_size) <= 0):
             raise ValueError(f"eval_size must be (width, height) or None, got {eval_size}")
         self.eval_size = tuple(int(v) for v in eval_size) if eval_size is not None else None
+        self.eval_resize = check_resize_mode(eval_resize, "eval_resize")
+        if self.eval_size is not None:
+            eval_image_size((1, 1), self.eval_size, self.eval_resize)  # a bad pair fails here, not per image
         self.score_threshold = None if score_threshold is None else float(score_threshold)
         if images_without_gt not in ("score", "skip"):
             raise ValueError(f"images_without_gt must be 'score' or 'skip', got {images_without_gt!r}")
@@ -153,7 +160,7 @@ class CornerEvaluator:
             if self.eval_size is not None:
                 raise ValueError(f"image {key!r}: unknown image size; pass image_size= or set eval_size=None")
             size = (1, 1)
-        sx, sy = scale_factors(size, self.eval_size)
+        sx, sy = scale_factors(size, self.eval_size, self.eval_resize)
         order = np.argsort(-prediction.scores, kind="stable")
         theta = approach_angle(points) if len(points) else np.zeros(0)
         pred_theta = None if prediction.angles is None else scale_angles(prediction.angles[order], sx, sy)
@@ -251,6 +258,7 @@ class CornerEvaluator:
                 by_tag[tag] = {v: summary(values == v) for v in present}
         meta = {
             "num_images": n_img, "eval_size": list(self.eval_size) if self.eval_size else None,
+            "eval_resize": self.eval_resize,
             "thresholds_px": list(taus), "main_threshold_px": self.main_threshold_px,
             "score_threshold": self.score_threshold, "images_without_gt": self.images_without_gt,
             "ap_thresholds_px": list(self.ap_thresholds_px), "images_without_predictions": self._missing_predictions,

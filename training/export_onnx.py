@@ -1,8 +1,10 @@
 """Export DenseRegNet + localizer heatmap to ONNX, for onnxruntime deployment.
 
 ``python -m training.export_onnx checkpoint=runs/x/best.pt`` writes ``runs/x/best.onnx``
-(see conf/export_onnx.yaml). The graph takes ``image`` (B, C, H, W) float32 at the
-training size (RGB in [0, 1], depth in [0, 1]) and returns ``direction`` (B, 3, H, W),
+(see conf/export_onnx.yaml). The graph takes ``image`` (B, C, H, W) float32 (RGB in
+[0, 1], depth in [0, 1]), H and W dynamic multiples of 32 (the detector pads every frame
+to the network stride first: the model's own padding branch would be frozen at the
+traced size), and returns ``direction`` (B, 3, H, W),
 ``orientation`` (B, 2, H, W) when the model predicts angles, and ``heatmap``
 (B, 1, H, W). Peak picking and the angle read-out stay in Python (they are cheap and
 data-dependent). ``GraspPointDetector.from_checkpoint(..., backend="onnx")`` runs it.
@@ -38,24 +40,25 @@ class ExportGraph(nn.Module):
 def export_onnx(checkpoint: str | Path, out: str | Path | None = None, localizer: str | None = None,
                 localizer_checkpoint: str | None = None, opset: int = 17) -> Path:
     """Write the ONNX graph of a checkpoint; returns its path (default: checkpoint.onnx)."""
+    from training.data.transforms import pad_to_multiple
     from training.inference import GraspPointDetector
 
     detector = GraspPointDetector.from_checkpoint(checkpoint, device="cpu", localizer=localizer,
                                                   localizer_checkpoint=localizer_checkpoint)
     graph = ExportGraph(detector.model, detector.localizer).eval()
     channels = 4 if detector.channels == "rgbd" else 3
-    height, width = detector.size
-    example = torch.zeros(1, channels, height, width)
+    example = pad_to_multiple(torch.zeros(1, channels, *detector.size))  # the shape class the detector feeds
     with torch.no_grad():
         names = ["direction", "orientation", "heatmap"] if len(graph(example)) == 3 else ["direction", "heatmap"]
     out = Path(out) if out else Path(checkpoint).with_suffix(".onnx")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
-    with warnings.catch_warnings():  # the tracer's notes on shape checks are expected (fixed input size)
+    dynamic = {0: "batch", 2: "height", 3: "width"}  # short_side frames vary in width (or height)
+    with warnings.catch_warnings():  # the tracer's notes on shape checks are expected
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
         warnings.simplefilter("ignore", DeprecationWarning)
         torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names,
-                          opset_version=opset, dynamic_axes={"image": {0: "batch"}, **{n: {0: "batch"} for n in names}},
+                          opset_version=opset, dynamic_axes={"image": dynamic, **{n: dynamic for n in names}},
                           dynamo=False)
     tmp.replace(out)
     return out

@@ -26,10 +26,15 @@ from training.checkpoint import CheckpointError, build_model_from_checkpoint
 from training.data.transforms import (
     angles_to_original,
     as_size,
+    check_resize_mode,
+    network_shape,
+    pad_to_multiple,
     points_to_original,
     prepare_depth,
     resize_rgb,
+    short_side_of,
     to_input_tensor,
+    unpad,
 )
 
 #: Peak-detection settings of the paper (REFERENCE.md section 3).
@@ -90,51 +95,82 @@ def decode_outputs(outputs: dict[str, torch.Tensor], heatmap: torch.Tensor, thre
 
 
 def to_original(points: np.ndarray, scores: np.ndarray, angles: np.ndarray | None, network_size: tuple[int, int],
-                original_size: tuple[int, int]) -> Detections:
-    """Map one image's decoded peaks from network pixels to the original (height, width)."""
-    return Detections(points=points_to_original(points, network_size, original_size), scores=scores,
+                original_size: tuple[int, int], offset: tuple[int, int] = (0, 0)) -> Detections:
+    """Map one image's decoded peaks to the original image.
+
+    ``points`` (K, 2) x, y are pixels of the network's input, which is the window at
+    ``offset`` = (x0, y0) of the whole resized frame of ``network_size`` = (height,
+    width) ((0, 0): the whole frame); ``original_size`` is the source's (height, width)."""
+    frame_points = np.asarray(points, dtype=np.float64).reshape(-1, 2) + np.asarray(offset, dtype=np.float64)
+    return Detections(points=points_to_original(frame_points, network_size, original_size), scores=scores,
                       angles=None if angles is None else angles_to_original(angles, network_size, original_size),
                       image_size=(int(original_size[1]), int(original_size[0])))
+
+
+def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
+                channels_last: bool = True) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
+    """(B, C, H, W) input of any H, W -> (DenseRegNet outputs, heatmap (B, 1, H, W)).
+
+    The input is padded to a multiple of the network stride, the model and the localizer
+    run on the padded frame, and every output is cropped back to (H, W). This is exactly
+    what the exported ONNX graph computes when given the padded input, so the torch and
+    ONNX backends agree on every frame size."""
+    height, width = image.shape[-2:]
+    padded = pad_to_multiple(image)
+    if channels_last:
+        padded = padded.contiguous(memory_format=torch.channels_last)
+    outputs = model(padded)
+    heatmap = localizer(outputs["direction"][:, :2].float())
+    return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 
 @torch.no_grad()
 def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
                     batch_size: int = 4, threshold: float = 0.1, peak_options: dict[str, Any] | None = None,
                     num_workers: int = 0) -> dict[str, ImagePrediction]:
-    """Predictions for every item of a TowelDataset (no augmentation), keyed by dataset key."""
+    """Predictions for every item of a TowelDataset (no augmentation), keyed by dataset key.
+
+    Items are batched by shape (whole short_side frames of mixed aspects differ), and
+    each item's peaks are mapped back through its own frame size and crop offset."""
     from torch.utils.data import DataLoader
 
-    from training.data.dataset import collate
+    from training.data.dataset import collate, shape_batches
 
     device = torch.device(device)
     was_training = model.training
     model.eval()
-    loader = DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate)
+    batches = shape_batches(dataset, batch_size) if hasattr(dataset, "item_shape") else None
+    loader = (DataLoader(dataset, batch_sampler=batches, num_workers=num_workers, collate_fn=collate)
+              if batches is not None else
+              DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate))
     predictions: dict[str, ImagePrediction] = {}
     for batch in loader:
-        outputs = model(batch["image"].to(device).contiguous(memory_format=torch.channels_last))
-        heatmap = localizer(outputs["direction"][:, :2].float())
-        for key, original, decoded in zip(batch["key"], batch["original_size"],
-                                          decode_outputs(outputs, heatmap, threshold, peak_options)):
-            predictions[key] = to_original(*decoded, dataset.size, tuple(original)).to_prediction()
+        outputs, heatmap = run_network(model, localizer, batch["image"].to(device))
+        frames = batch.get("network_size") or [dataset.size] * len(batch["key"])
+        offsets = batch.get("crop_offset") or [(0, 0)] * len(batch["key"])
+        for key, original, frame, offset, decoded in zip(batch["key"], batch["original_size"], frames, offsets,
+                                                         decode_outputs(outputs, heatmap, threshold, peak_options)):
+            predictions[key] = to_original(*decoded, tuple(frame), tuple(original), tuple(offset)).to_prediction()
     model.train(was_training)
     return predictions
 
 
 def evaluate_model(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
                    batch_size: int = 4, threshold: float = 0.1, eval_size: Sequence[int] | None = None,
-                   candidate_threshold: float | None = None) -> dict[str, float]:
+                   candidate_threshold: float | None = None, eval_resize: str | None = None) -> dict[str, float]:
     """Validation metrics (evaluation package) of a model on a dataset, as flat floats.
 
     Peaks are kept down to ``candidate_threshold`` (default: threshold / 4) so the
     evaluator's score sweep can find the best operating point; the headline metrics use
-    ``threshold``."""
+    ``threshold``. ``eval_resize`` (default: the dataset's resize mode) says how images
+    reach ``eval_size``: stretched to it (the paper), or short side at its side."""
     from evaluation import evaluate_predictions
 
     candidates = threshold / 4 if candidate_threshold is None else candidate_threshold
+    eval_resize = eval_resize or getattr(dataset, "resize", "stretch")
     predictions = predict_dataset(model, localizer, dataset, device, batch_size=batch_size, threshold=candidates)
     results = evaluate_predictions(dataset.samples, predictions, eval_size=tuple(eval_size) if eval_size else None,
-                                   score_threshold=threshold, breakdown_tags=())
+                                   score_threshold=threshold, breakdown_tags=(), eval_resize=eval_resize)
     return {k: float(v) for k, v in results["metrics"].items() if isinstance(v, int | float)}
 
 
@@ -170,6 +206,8 @@ class GraspPointDetector:
         localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W).
         size: training (height, width); channels: "rgb" or "rgbd"; max_depth_m and
             depth_encoding: the training data's depth input (dataset_contract.depth).
+        resize: the training data's resize mode: "stretch" (every frame to ``size``) or
+            "short_side" (short side to ``size``, the whole frame run at its aspect).
         threshold: minimum heatmap score of a detection.
         runner: optional ONNX runner replacing model + localizer.
     """
@@ -177,12 +215,13 @@ class GraspPointDetector:
     def __init__(self, model: nn.Module | None, localizer: nn.Module | None, size: int | Sequence[int],
                  channels: str, max_depth_m: float = 2.0, threshold: float = 0.1, device: str | torch.device = "cpu",
                  peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None,
-                 depth_encoding: str = "absolute") -> None:
+                 depth_encoding: str = "absolute", resize: str = "stretch") -> None:
         self.device = torch.device(device)
         # NHWC: 1.4x faster for the CPU demo model, 1.05x for ConvNeXt-B at 768 (this CPU).
         self.model = model.to(self.device, memory_format=torch.channels_last).eval() if model is not None else None
         self.localizer = localizer.to(self.device).eval() if localizer is not None else None
-        self.size = as_size(size)
+        self.resize = check_resize_mode(resize)
+        self.size = as_size(short_side_of(size) if resize == "short_side" else size)
         self.channels = channels
         self.max_depth_m = float(max_depth_m)
         self.depth_encoding = depth_encoding
@@ -220,7 +259,8 @@ class GraspPointDetector:
         return cls(model, localizer_module, size=data["size"], channels=data["channels"],
                    max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
                    peak_options=peak_options, runner=runner,
-                   depth_encoding=data.get("depth_encoding", "absolute"))
+                   depth_encoding=data.get("depth_encoding", "absolute"),
+                   resize=data.get("resize", "stretch"))  # older checkpoints: the paper's stretch
 
     @staticmethod
     def _localizer(localizer: str | nn.Module | None, checkpoint: str | None, config: dict[str, Any]) -> nn.Module:
@@ -230,11 +270,17 @@ class GraspPointDetector:
             return instantiate(config["localizer"]).eval()
         return build_localizer_module(localizer, checkpoint)
 
+    def network_shape(self, original_size: tuple[int, int]) -> tuple[int, int]:
+        """(height, width) the network sees a frame of ``original_size`` = (height, width) at."""
+        return network_shape(original_size, self.size, self.resize)
+
     def preprocess(self, rgb: np.ndarray, depth: np.ndarray | None) -> torch.Tensor:
-        """(H, W, 3) uint8 RGB (+ (H, W) depth in mm) -> (1, C, h, w) network input."""
+        """(H, W, 3) uint8 RGB (+ (H, W) depth in mm) -> (1, C, h, w) network input, (h, w)
+        = :meth:`network_shape` (unpadded; :meth:`forward` pads)."""
         rgb = np.asarray(rgb)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
             raise ValueError(f"rgb must be a (H, W, 3) uint8 array, got {rgb.dtype} {rgb.shape}")
+        shape = self.network_shape(rgb.shape[:2])
         depth_input = None
         if self.channels == "rgbd":
             if depth is None:
@@ -242,16 +288,18 @@ class GraspPointDetector:
             depth = np.asarray(depth)
             if depth.shape != rgb.shape[:2]:
                 raise ValueError(f"depth shape {depth.shape} does not match the image {rgb.shape[:2]}")
-            depth_input = prepare_depth(depth, self.size, self.max_depth_m, self.depth_encoding)
-        return to_input_tensor(resize_rgb(rgb, self.size), depth_input)[None]
+            depth_input = prepare_depth(depth, shape, self.max_depth_m, self.depth_encoding)
+        return to_input_tensor(resize_rgb(rgb, shape), depth_input)[None]
 
     @torch.no_grad()
     def forward(self, image: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
-        """(B, C, h, w) -> (DenseRegNet outputs, heatmap (B, 1, h, w))."""
+        """(B, C, h, w), any h, w -> (DenseRegNet outputs, heatmap (B, 1, h, w)); padded to
+        the network stride and cropped back (:func:`run_network`) for either backend."""
         if self.runner is not None:
-            return self.runner(image)
-        outputs = self.model(image.to(self.device).contiguous(memory_format=torch.channels_last))
-        return outputs, self.localizer(outputs["direction"][:, :2].float())
+            height, width = image.shape[-2:]
+            outputs, heatmap = self.runner(pad_to_multiple(image))
+            return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
+        return run_network(self.model, self.localizer, image.to(self.device))
 
     @torch.no_grad()
     def predict(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Detections:
@@ -259,4 +307,4 @@ class GraspPointDetector:
         image = self.preprocess(rgb, depth)
         outputs, heatmap = self.forward(image)
         points, scores, angles = decode_outputs(outputs, heatmap, self.threshold, self.peak_options)[0]
-        return to_original(points, scores, angles, self.size, tuple(np.asarray(rgb).shape[:2]))
+        return to_original(points, scores, angles, tuple(image.shape[-2:]), tuple(np.asarray(rgb).shape[:2]))

@@ -112,7 +112,7 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
         try:
             dataset = TowelDataset(dataset_root, split=split, size=detector.size, channels=detector.channels,
                                    max_depth_m=detector.max_depth_m, depth_encoding=detector.depth_encoding,
-                                   with_targets=False)
+                                   with_targets=False, resize=detector.resize)
         except DatasetError as exc:
             if "selects no samples" in str(exc):
                 continue
@@ -120,7 +120,7 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
         predictions = predict_dataset(detector.model, detector.localizer, dataset, device, batch_size=batch_size,
                                       threshold=threshold / 4)
         results[split] = evaluate_predictions(dataset.samples, predictions, eval_size=eval_size,
-                                              score_threshold=threshold)
+                                              score_threshold=threshold, eval_resize=detector.resize)
     return results
 
 

@@ -248,7 +248,8 @@ class Trainer:
             "elapsed_seconds": self.elapsed_seconds, "best_metric": self.best_metric,
             "metrics": self.metrics, "finished": self.finished,
             "data": {"size": list(self.train_set.size), "channels": self.train_set.channels,
-                     "max_depth_m": self.train_set.max_depth_m, "depth_encoding": self.train_set.depth_encoding},
+                     "max_depth_m": self.train_set.max_depth_m, "depth_encoding": self.train_set.depth_encoding,
+                     "resize": self.train_set.resize},
         }
 
     def save(self, name: str = LAST) -> None:

@@ -3,11 +3,15 @@
 channels: rgbd
 depth_encoding: absolute   # absolute (paper: metres / max_depth_m) | table_height (height above the fitted table)
 size: 512
+# stretch (paper: every frame to size x size) | short_side (short side to size, aspect kept;
+# training takes random size x size crops, inference runs the whole frame): docs/training.md
+resize: stretch
 train:
   _target_: training.data.TowelDataset
   root: ${synthetic_root}
   split: all
   size: ${data.size}
+  resize: ${data.resize}
   channels: ${data.channels}
   seed: ${seed}
   max_depth_m: 2.0
@@ -15,6 +19,7 @@ train:
   cache_dir: null
   limit: null
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
+  crop: true               # short_side only: random size x size windows (a batch needs one shape)
   augmentation:
     _target_: training.data.PaperAugmentation
     blur_probability: 0.5

@@ -104,6 +104,35 @@ def test_anisotropic_eval_size_scales_points_and_angles():
     assert evaluate(s, {"a": pred([[108, 50]], [1.0], [45.0])})["f1@5px"] == 0.0
 
 
+def test_short_side_eval_size_keeps_each_images_aspect():
+    """eval_resize=short_side: a 1920x1080 image is measured at 1365x768, a 4:3 one at
+    1024x768, a square one at 768x768; angles keep their value (one scale for both axes,
+    up to the long side's rounding)."""
+    from evaluation.resolution import eval_image_size
+
+    assert eval_image_size((1920, 1080), (768, 768), "short_side") == (1365, 768)
+    assert eval_image_size((640, 480), (768, 768), "short_side") == (1024, 768)
+    assert eval_image_size((1080, 1920), (768, 768), "short_side") == (768, 1365)
+    assert eval_image_size((512, 512), (768, 768), "short_side") == (768, 768)
+    assert eval_image_size((1920, 1080), (768, 768), "stretch") == (768, 768)
+    assert eval_image_size((1920, 1080), None, "short_side") == (1920, 1080)
+    sx, sy = scale_factors((1920, 1080), (768, 768), "short_side")
+    assert sx == pytest.approx(1365 / 1920) and sy == pytest.approx(768 / 1080) and abs(sx - sy) < 1e-3
+    # A 20 px miss along x of a 1920x1080 image: 14.2 px at short side 768, 8 px when stretched.
+    s = [sample("a", [label(1000, 500, 30.0)], size=(1920, 1080))]
+    p = {"a": pred([[1020, 500]], [1.0], [30.0])}
+    short = evaluate(s, p, eval_size=(768, 768), eval_resize="short_side")
+    assert short["loc_error_px@20px"] == pytest.approx(20 * 1365 / 1920)
+    assert short["orient_error_deg@20px"] == pytest.approx(0.0, abs=1e-6)
+    assert evaluate(s, p, eval_size=(768, 768))["loc_error_px@20px"] == pytest.approx(8.0)
+    assert evaluate_predictions(s, p, eval_size=(768, 768), eval_resize="short_side")["meta"]["eval_resize"] == \
+        "short_side"
+    with pytest.raises(ValueError, match="square"):
+        CornerEvaluator(eval_size=(768, 432), eval_resize="short_side")
+    with pytest.raises(ValueError, match="eval_resize"):
+        CornerEvaluator(eval_resize="letterbox")
+
+
 def test_score_threshold_and_sweep_agree_with_rematching():
     rng = np.random.default_rng(7)
     samples, predictions = [], {}

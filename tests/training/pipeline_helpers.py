@@ -44,13 +44,14 @@ def compose_config(config_name: str, overrides: list[str]):
 def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 2, batch_size: int = 4,
                  max_steps: int | None = None, augment: bool = True, val_root: Path | None = None,
                  model_config: dict | None = None, lr: float = 1e-3, channels: str = "rgbd",
-                 depth_encoding: str = "absolute", **kwargs) -> Trainer:
-    """A Trainer on a tiny model, seeded so two calls build identical runs."""
+                 depth_encoding: str = "absolute", resize: str = "stretch", **kwargs) -> Trainer:
+    """A Trainer on a tiny model, seeded so two calls build identical runs (``resize``:
+    the data's resize mode; short_side trains on random crops, validates whole frames)."""
     config = model_config or tiny_model_config()
     torch.manual_seed(0)
     train_set = TowelDataset(train_root, size=size, channels=channels, seed=0, depth_encoding=depth_encoding,
-                             augmentation=PaperAugmentation() if augment else None)
-    val_set = TowelDataset(val_root, size=size, channels=channels) if val_root else None
+                             augmentation=PaperAugmentation() if augment else None, resize=resize, crop=True)
+    val_set = TowelDataset(val_root, size=size, channels=channels, resize=resize) if val_root else None
     defaults = {"device": "cpu", "eval_size": None, "progress": False, "tensorboard": False, "peak_threshold": 0.3,
                 "checkpoint_every_steps": 0}
     return Trainer(model=instantiate(config), loss=CeDiRNetLoss(predict_angle=config["predict_angle"]),

@@ -183,3 +183,140 @@ def test_hue_rotation_and_blur_behave():
     blurred = gaussian_blur(image, 1.5)
     assert blurred.shape == image.shape and blurred.std() < image.std()
     torch.testing.assert_close(blurred.mean(), image.mean(), atol=0.02, rtol=0)
+
+
+# -- aspect-preserving resize (data.resize=short_side) ---------------------------------------
+
+FRAMES = {"16:9 full HD": (1080, 1920), "16:9 simgen": (512, 910), "4:3": (768, 1024), "4:3 simgen": (512, 683),
+          "portrait 9:16": (1920, 1080)}
+
+
+@pytest.mark.parametrize("mode", ["stretch", "short_side"])
+@pytest.mark.parametrize("original", list(FRAMES.values()), ids=list(FRAMES))
+def test_points_and_angles_round_trip_through_both_resize_modes(original, mode):
+    """Labels -> network pixels -> back to the original image are exact in both modes, and
+    only the aspect-preserving mode leaves the angles (nearly) as the camera saw them."""
+    from dataset_contract import approach_point
+    from training.data.transforms import network_shape, scale_points_corners
+
+    network = network_shape(original, 256, mode)
+    rng = np.random.default_rng(1)
+    corners = rng.uniform(0, [original[1] - 1, original[0] - 1], (30, 2))
+    theta = rng.uniform(-np.pi, np.pi, 30)
+    rows = np.hstack([corners, approach_point(corners, theta)])
+    in_network, angles = scale_points_corners(rows, original, network)
+    np.testing.assert_allclose(points_to_original(in_network, network, original), corners, atol=1e-9)
+    back = angles_to_original(angles, network, original)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (back - theta))), 0.0, atol=1e-9)
+    turned = np.abs(np.angle(np.exp(1j * (angles - theta))))
+    if mode == "short_side":
+        assert min(network) == 256 and turned.max() < 0.01  # aspect kept: angles survive the resize
+    else:
+        assert network == (256, 256)
+        if original[0] != original[1]:
+            assert turned.max() > 0.1  # squashed: angles turn
+
+
+def test_short_side_shapes_round_half_up_and_reject_rectangles():
+    from training.data.transforms import network_shape
+
+    assert network_shape((512, 910), 256, "short_side") == (256, 455)
+    assert network_shape((512, 683), 256, "short_side") == (256, 342)  # 341.5 rounds up
+    assert network_shape((1080, 1920), (768, 768), "short_side") == (768, 1365)
+    assert network_shape((1920, 1080), 256, "short_side") == (455, 256)
+    assert network_shape((300, 300), 256, "short_side") == (256, 256)
+    assert network_shape((1080, 1920), (60, 40), "stretch") == (60, 40)
+    with pytest.raises(ValueError, match="short_side"):
+        network_shape((1080, 1920), (60, 40), "short_side")
+    with pytest.raises(ValueError, match="data.resize"):
+        TowelDataset("/nonexistent", resize="letterbox")
+
+
+def _marked_frame(root, height: int = 128, width: int = 228) -> list[tuple[float, float, int, float]]:
+    """One sample with 2x2 marker blocks (one colour channel each) at known corners; the
+    labels' corners sit at the blocks' centres. Returns (x, y, channel, theta) at half
+    resolution, where INTER_AREA turns each block into one full-intensity pixel."""
+    from dataset_contract import approach_point
+    from dataset_contract.writer import rebuild_index, write_sample
+
+    rgb = np.zeros((height, width, 3), np.uint8)
+    marks = [(10, 40, 0, 0.0), (210, 80, 1, -np.pi / 2), (120, 20, 2, 2.0)]  # top-left pixel of each block
+    rows = []
+    for x, y, channel, theta in marks:
+        rgb[y:y + 2, x:x + 2, channel] = 255
+        corner = np.array([x + 0.5, y + 0.5])
+        rows.append([*corner, *approach_point(corner, theta)])
+    depth = np.full((height, width), 800.0, np.float32)
+    write_sample(root, "00000", rgb, np.array(rows), depth_mm=depth, rgb_suffix=".png")
+    rebuild_index(root, {"name": "marked"})
+    return [((x + 1) / 2 - 0.5, (y + 1) / 2 - 0.5, channel, theta) for x, y, channel, theta in marks]
+
+
+def test_short_side_crops_keep_labels_on_their_pixels(tmp_path):
+    """A 228x128 frame -> 114x64 (short side 64) -> random 64x64 crops: each corner lands on
+    its marker pixel in the crop, or is dropped when the crop leaves it out, and the
+    targets are built from the kept corners only."""
+    from training.targets import make_targets
+
+    marks = _marked_frame(tmp_path / "marked")
+    dataset = TowelDataset(tmp_path / "marked", size=64, resize="short_side", crop=True, channels="rgbd", seed=4)
+    kept_counts = set()
+    for epoch in range(40):
+        item = dataset[(epoch, 0)]
+        assert item["image"].shape == (4, 64, 64) and item["network_size"] == (64, 114)
+        x0, y0 = item["crop_offset"]
+        assert y0 == 0 and 0 <= x0 <= 114 - 64
+        expected = [(x - x0, y, channel, theta) for x, y, channel, theta in marks if -0.5 <= x - x0 < 63.5]
+        kept_counts.add(len(expected))
+        np.testing.assert_allclose(item["corners"].numpy(), np.array([e[:2] for e in expected]).reshape(-1, 2),
+                                   atol=1e-5)
+        np.testing.assert_allclose(item["angles"].numpy(), [e[3] for e in expected], atol=1e-5)
+        for x, y, channel, _ in expected:
+            assert float(item["image"][channel, int(round(y)), int(round(x))]) == 1.0
+        reference = make_targets(torch.as_tensor(item["corners"]), torch.as_tensor(item["angles"]), 64, 64)
+        for key, value in reference.items():
+            torch.testing.assert_close(item["targets"][key], torch.as_tensor(value))
+    assert kept_counts >= {1, 2}  # crops that drop corners and crops that keep them both occurred
+    assert dataset[(3, 0)]["crop_offset"] == dataset[(3, 0)]["crop_offset"]  # reproducible per (epoch, index)
+
+
+def test_short_side_without_crop_gives_whole_frames_batched_by_shape(tmp_path):
+    """Validation items are whole frames at their own aspect; batches group equal shapes."""
+    from dataset_contract.writer import rebuild_index, write_sample
+    from training.data.dataset import shape_batches
+
+    root = tmp_path / "mixed"
+    for i, (h, w) in enumerate([(48, 48), (72, 128), (48, 64), (72, 128), (96, 96)]):
+        write_sample(root, f"{i:05d}", np.full((h, w, 3), 40, np.uint8), np.array([[w / 2, h / 2, w / 2, 0.0]]),
+                     depth_mm=np.full((h, w), 900.0, np.float32), rgb_suffix=".png")
+    rebuild_index(root, {"name": "mixed"})
+    dataset = TowelDataset(root, size=32, resize="short_side", channels="rgbd", with_targets=False)
+    shapes = [tuple(dataset[i]["image"].shape[1:]) for i in range(len(dataset))]
+    assert shapes == [(32, 32), (32, 57), (32, 43), (32, 57), (32, 32)]
+    assert [dataset.item_shape(i) for i in range(len(dataset))] == shapes
+    assert shape_batches(dataset, 2) == [[0, 4], [1, 3], [2]]
+    expected = [[(64 + 0.5) * 57 / 128 - 0.5, (36 + 0.5) * 32 / 72 - 0.5]]  # pixel centres, 128x72 -> 57x32
+    np.testing.assert_allclose(dataset[1]["corners"].numpy(), expected, atol=1e-6)
+
+
+def test_cache_of_mixed_aspect_frames_gives_the_uncached_items(tmp_path):
+    from dataset_contract.writer import rebuild_index, write_sample
+
+    root = tmp_path / "mixed"
+    rng = np.random.default_rng(0)
+    for i, (h, w) in enumerate([(48, 48), (72, 128), (48, 64)]):
+        write_sample(root, f"{i:05d}", rng.integers(0, 255, (h, w, 3), dtype=np.uint8),
+                     np.array([[w / 3, h / 3, 0.0, 0.0]]), depth_mm=rng.uniform(500, 900, (h, w)).astype(np.float32),
+                     rgb_suffix=".png")
+    rebuild_index(root, {"name": "mixed"})
+    args = {"size": 32, "resize": "short_side", "crop": True, "channels": "rgbd", "seed": 2}
+    plain = TowelDataset(root, **args)
+    cached = TowelDataset(root, cache_dir=tmp_path / "cache", **args)
+    again = TowelDataset(root, cache_dir=tmp_path / "cache", **args)  # reads the finished cache
+    for epoch in range(3):
+        for i in range(3):
+            a, b, c = plain[(epoch, i)], cached[(epoch, i)], again[(epoch, i)]
+            assert a["crop_offset"] == b["crop_offset"] == c["crop_offset"]
+            torch.testing.assert_close(b["image"], a["image"], atol=2e-3, rtol=0)  # depth stored as float16
+            torch.testing.assert_close(c["image"], b["image"], atol=0, rtol=0)
+            torch.testing.assert_close(b["corners"], a["corners"])

@@ -117,3 +117,101 @@ def test_missing_depth_for_an_rgbd_model_names_the_image(tmp_path, checkpoint):
                                      "localizer_kind=voting"])
     with pytest.raises(ValueError, match="x.png: no depth file"):
         predict_run(cfg)
+
+
+# -- aspect-preserving inference (data.resize=short_side) ------------------------------------
+
+
+class MarkerModel(torch.nn.Module):
+    """A stand-in for DenseRegNet: the perfect fields of one corner at the reddest input
+    pixel, with approach angle ``angle`` (radians, network pixels). It insists on inputs
+    padded to the network stride, as the detector must deliver them."""
+
+    in_channels = 3
+
+    def __init__(self, angle: float) -> None:
+        super().__init__()
+        self.angle = angle
+
+    def forward(self, image: torch.Tensor) -> dict[str, torch.Tensor]:
+        assert image.shape[-2] % 32 == 0 and image.shape[-1] % 32 == 0, tuple(image.shape)
+        height, width = image.shape[-2:]
+        fields = {"direction": [], "orientation": []}
+        for one in image:
+            redness = one[0] - one[1]
+            y, x = divmod(int(torch.argmax(redness)), width)
+            targets = make_targets(torch.tensor([[float(x), float(y)]]), torch.tensor([self.angle]), height, width)
+            fields["direction"].append(targets["direction"])
+            fields["orientation"].append(targets["orientation"])
+        return {k: torch.stack(v) for k, v in fields.items()}
+
+
+@pytest.mark.parametrize("resize", ["short_side", "stretch"])
+def test_detector_on_a_16_9_frame_returns_original_pixels(resize):
+    """A red marker at (500, 100) of a 640x360 frame: the detector runs the whole frame at
+    114x64 (short_side; padded to 128x64 for the network) or squashed to 64x64 (stretch)
+    and reports the marker in the frame's own pixels, within one network pixel, with the
+    angle mapped back through the same resize."""
+    from dataset_contract.angles import scale_angles
+
+    rgb = np.full((360, 640, 3), 30, np.uint8)
+    rgb[97:104, 497:504] = (255, 0, 0)
+    detector = GraspPointDetector(MarkerModel(angle=0.6), build_localizer(kind="voting"), size=64, channels="rgb",
+                                  threshold=0.3, peak_options={"border": 2}, resize=resize)
+    network = (64, 114) if resize == "short_side" else (64, 64)
+    assert tuple(detector.preprocess(rgb, None).shape) == (1, 3, *network)
+    detections = detector.predict(rgb)
+    assert len(detections) == 1 and detections.image_size == (640, 360)
+    pixel = np.array([640 / network[1], 360 / network[0]])
+    assert np.all(np.abs(detections.points[0] - [500, 100]) <= pixel)
+    expected_angle = scale_angles(np.array([0.6]), 640 / network[1], 360 / network[0])
+    np.testing.assert_allclose(detections.angles, expected_angle, atol=1e-9)
+    if resize == "short_side":
+        assert abs(detections.angles[0] - 0.6) < 0.01  # the aspect was kept: the angle is the camera's
+
+
+def _mixed_aspect_shapes(root, sizes=((48, 48), (54, 96), (48, 64), (64, 64))):
+    """Quadrilateral 'towels' (training.data.shapes labels) on frames of several aspects."""
+    from dataset_contract.writer import rebuild_index, write_sample
+    from training.data.shapes import quadrilateral_labels
+
+    rng = np.random.default_rng(3)
+    for i, (h, w) in enumerate(sizes):
+        corners = np.array([[0.3 * w, 0.3 * h], [0.7 * w, 0.25 * h], [0.75 * w, 0.7 * h], [0.25 * w, 0.75 * h]])
+        write_sample(root, f"{i:05d}", rng.integers(0, 90, (h, w, 3), dtype=np.uint8), quadrilateral_labels(corners),
+                     depth_mm=np.full((h, w), 800.0, np.float32), rgb_suffix=".png")
+    rebuild_index(root, {"name": "mixed"})
+    return root
+
+
+def test_short_side_training_validates_whole_frames_and_the_detector_follows(tmp_path):
+    """Train on crops, validate on whole frames of mixed aspect; the checkpoint carries the
+    mode, and its detector runs a 16:9 frame whole and answers in that frame's pixels."""
+    from training.checkpoint import load_checkpoint
+
+    root = _mixed_aspect_shapes(tmp_path / "mixed")
+    trainer = make_trainer(tmp_path / "run", root, size=32, epochs=1, batch_size=2, val_root=root,
+                           resize="short_side")
+    metrics = trainer.fit()
+    assert "val/f1@20px" in metrics
+    assert load_checkpoint(tmp_path / "run" / "last.pt")["data"]["resize"] == "short_side"
+    detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", localizer="voting", threshold=0.0)
+    assert detector.resize == "short_side" and detector.size == (32, 32)
+    rgb = np.random.default_rng(0).integers(0, 255, (90, 160, 3), dtype=np.uint8)
+    depth = np.full((90, 160), 800.0, np.float32)
+    assert tuple(detector.preprocess(rgb, depth).shape) == (1, 4, 32, 57)
+    detections = detector.predict(rgb, depth)
+    assert len(detections) > 0 and detections.image_size == (160, 90)
+    assert (detections.points >= -0.5).all() and (detections.points[:, 0] < 160).all()
+    assert (detections.points[:, 1] < 90).all()
+
+
+def test_padding_matches_the_network_stride():
+    from training.data.transforms import NETWORK_STRIDE, pad_to_multiple, unpad
+    from training.models.dense_regnet import INPUT_MULTIPLE
+
+    assert NETWORK_STRIDE == INPUT_MULTIPLE
+    image = torch.rand(1, 4, 57, 100)
+    padded = pad_to_multiple(image)
+    assert tuple(padded.shape) == (1, 4, 64, 128)
+    assert torch.equal(unpad(padded, (57, 100)), image) and torch.equal(padded[..., 63, 127], image[..., 56, 99])

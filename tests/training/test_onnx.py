@@ -41,3 +41,24 @@ def test_onnxruntime_matches_torch(tmp_path):
     np.testing.assert_allclose(a.scores, b.scores, atol=1e-4)
     with pytest.raises(FileNotFoundError, match="export_onnx"):
         OnnxDenseRegNet(tmp_path / "absent.onnx")
+
+
+@pytest.mark.slow
+def test_onnx_backend_runs_whole_frames_of_any_aspect(tmp_path):
+    """A short_side checkpoint: the exported graph (dynamic height and width, fed inputs
+    padded to the stride) gives the torch backend's detections on 16:9 and 4:3 frames."""
+    root = write_shapes_dataset(tmp_path / "shapes", count=4, size=48)
+    make_trainer(tmp_path / "run", root, size=64, max_steps=1, resize="short_side").fit()
+    checkpoint = tmp_path / "run" / "last.pt"
+    path = export_onnx(checkpoint, tmp_path / "model.onnx", localizer="voting")
+    torch_detector = GraspPointDetector.from_checkpoint(checkpoint, localizer="voting", threshold=0.05)
+    onnx_detector = GraspPointDetector.from_checkpoint(checkpoint, localizer="voting", threshold=0.05,
+                                                       backend="onnx", onnx_path=path)
+    rng = np.random.default_rng(2)
+    for height, width in ((90, 160), (96, 128)):
+        rgb = rng.integers(0, 255, (height, width, 3), dtype=np.uint8)
+        depth = rng.uniform(600, 900, (height, width)).astype(np.float32)
+        a, b = torch_detector.predict(rgb, depth), onnx_detector.predict(rgb, depth)
+        assert len(a) == len(b) > 0 and a.image_size == (width, height)
+        np.testing.assert_allclose(a.points, b.points, atol=1e-3)
+        np.testing.assert_allclose(a.scores, b.scores, atol=1e-4)

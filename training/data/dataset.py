@@ -1,9 +1,15 @@
 """A torch Dataset over canonical towel datasets (synthetic and the real ViCoS one).
 
-Each item is the network input at the configured training size, the dense targets of
-training.targets, and the labels scaled to that size. Resizing is anisotropic, as in the
-paper (1920x1080 -> 768x768): corners are scaled per axis and angles are recomputed from
-both scaled label points, so labels and pixels stay consistent.
+Each item is the network input, the dense targets of training.targets, and the labels
+scaled to the input. Two resize modes (``resize``, see training.data.transforms):
+
+* ``stretch``, the paper's: every frame becomes exactly ``size`` (1920x1080 -> 768x768),
+  corners scaled per axis and angles recomputed from both scaled label points.
+* ``short_side``: the short side becomes ``size`` and the aspect stays (910x512 ->
+  455x256). With ``crop`` (training) an item is a random size x size window of that
+  frame, the labels shifted into it and those outside dropped, so a batch has one shape;
+  without (validation, prediction) an item is the whole frame, and batches are formed
+  from frames of one shape (:func:`shape_batches`).
 """
 
 from __future__ import annotations
@@ -18,11 +24,23 @@ from torch.utils.data import Dataset
 
 from dataset_contract import DatasetError, Sample, filter_samples, load_depth_mm, load_rgb, open_dataset
 from dataset_contract.depth import DEPTH_ENCODINGS
+from dataset_contract.reader import read_image_size
 from dataset_contract.split_config import load_split, split_from_config
 from dataset_contract.splits import Split
 from training.data.augmentation import GeometricAugmentation, PaperAugmentation, sample_generator
 from training.data.cache import ResizedImageCache, cache_fingerprint
-from training.data.transforms import as_size, prepare_depth, resize_rgb, scale_points_corners, to_input_tensor
+from training.data.transforms import (
+    as_size,
+    check_resize_mode,
+    crop_labels,
+    network_shape,
+    prepare_depth,
+    random_crop_offset,
+    resize_rgb,
+    scale_points_corners,
+    short_side_of,
+    to_input_tensor,
+)
 
 CHANNEL_MODES = {"rgb": 3, "rgbd": 4}
 
@@ -43,7 +61,8 @@ class TowelDataset(Dataset):
         root: dataset folder in the canonical layout.
         split: conf/split name ("train", "test", "novel_cloth", "all"...), a mapping with
             name/include/exclude, or None for every sample.
-        size: network input size, int or (height, width).
+        size: network input size, int or (height, width) under ``stretch``; the short
+            side (an int or a square size) under ``short_side``.
         channels: "rgb" or "rgbd" (depth as the 4th channel, normalised to [0, 1]).
         augmentation: photometric augmentation, or None (validation).
         geometric: optional flips/transposition (not in the paper; the CPU demo uses it).
@@ -54,21 +73,36 @@ class TowelDataset(Dataset):
         cache_dir: folder for a disk cache of resized inputs (None: decode every time).
         limit: keep only the first ``limit`` samples (quick runs, tests).
         with_targets: compute the dense training targets (off for pure inference).
+        resize: "stretch" (the paper: exactly ``size``) or "short_side" (aspect kept).
+        crop: under ``short_side``, a random size x size window per (seed, epoch, index)
+            instead of the whole frame (training: a batch needs one shape). Ignored under
+            ``stretch``, whose frames already have one shape.
 
     An item, for ``dataset[(epoch, index)]`` or ``dataset[index]`` (epoch 0)::
 
-        image      (C, H, W) float32   RGB in [0, 1] (+ depth in [0, 1])
-        targets    dict of training.targets tensors at (H, W)
-        corners    (N, 2) float32      x, y in network pixels
-        angles     (N,) float32        radians, ViCoS convention, in the resized image
-        index      int; key str; original_size (height, width) of the source image
+        image         (C, H, W) float32   RGB in [0, 1] (+ depth in [0, 1])
+        targets       dict of training.targets tensors at (H, W)
+        corners       (N, 2) float32      x, y in item pixels (only corners inside the item)
+        angles        (N,) float32        radians, ViCoS convention, in the resized image
+        index         int; key str; original_size (height, width) of the source image
+        network_size  (height, width) of the whole resized frame the item was cut from
+        crop_offset   (x0, y0) of the item in that frame ((0, 0) without a crop)
+
+    An item pixel (x, y) is frame pixel (x + x0, y + y0); the frame maps to the original
+    image by the resize of ``network_size`` (training.data.transforms.points_to_original).
     """
 
     def __init__(self, root: str | Path, split: str | Mapping[str, Any] | Split | None = "all",
                  size: int | Sequence[int] = 512, channels: str = "rgbd",
                  augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
                  cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
-                 geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute") -> None:
+                 geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute",
+                 resize: str = "stretch", crop: bool = False) -> None:
+        self.resize = check_resize_mode(resize)
+        if resize == "short_side":
+            side = short_side_of(size)
+            size = (side, side)
+        self.crop = bool(crop) and resize == "short_side"
         if channels not in CHANNEL_MODES:
             raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
         if depth_encoding not in DEPTH_ENCODINGS:
@@ -99,6 +133,27 @@ class TowelDataset(Dataset):
         if cache_dir is not None:
             self.cache = self._open_cache(Path(cache_dir))
 
+    def frame_shape(self, index: int, original_size: tuple[int, int] | None = None) -> tuple[int, int]:
+        """(height, width) of sample ``index``'s whole resized frame (``size`` under
+        stretch). The original size comes from the cache or the image header, so this
+        never decodes pixels."""
+        if self.resize == "stretch":
+            return self.size
+        if original_size is None:
+            original_size = self.original_size(index)
+        return network_shape(original_size, self.size, self.resize)
+
+    def original_size(self, index: int) -> tuple[int, int]:
+        """(height, width) of sample ``index``'s source image, from the cache or its header."""
+        if index not in self._original_sizes:
+            width, height = read_image_size(self.samples[index].rgb_path)
+            self._original_sizes[index] = (int(height), int(width))
+        return self._original_sizes[index]
+
+    def item_shape(self, index: int) -> tuple[int, int]:
+        """(height, width) of item ``index``: the crop, or the whole frame (batch grouping)."""
+        return self.size if self.crop or self.resize == "stretch" else self.frame_shape(index)
+
     @property
     def use_depth(self) -> bool:
         return self.channels == "rgbd"
@@ -113,22 +168,26 @@ class TowelDataset(Dataset):
     # -- decoding -----------------------------------------------------------------------
 
     def _decode(self, index: int) -> tuple[np.ndarray, np.ndarray | None, tuple[int, int]]:
-        """(rgb (h, w, 3) uint8, depth (h, w) float32 | None, original (height, width))."""
+        """(rgb (h, w, 3) uint8, depth (h, w) float32 | None, original (height, width)), at
+        the whole frame's resized shape."""
         sample = self.samples[index]
         rgb = load_rgb(sample.rgb_path)
-        original = rgb.shape[:2]
+        original = (int(rgb.shape[0]), int(rgb.shape[1]))
+        self._original_sizes[index] = original
+        shape = self.frame_shape(index, original)
         depth = None
         if self.use_depth:
             depth_mm = load_depth_mm(sample.depth_path)
             if depth_mm.shape != original:
                 raise DatasetError(sample.depth_path, f"depth is {depth_mm.shape[1]}x{depth_mm.shape[0]} but the "
                                                       f"image is {original[1]}x{original[0]}")
-            depth = prepare_depth(depth_mm, self.size, self.max_depth_m, self.depth_encoding)
-        return resize_rgb(rgb, self.size), depth, original
+            depth = prepare_depth(depth_mm, shape, self.max_depth_m, self.depth_encoding)
+        return resize_rgb(rgb, shape), depth, original
 
     def _open_cache(self, cache_dir: Path) -> ResizedImageCache:
         keys = [s.key for s in self.samples]
-        name = cache_fingerprint(self.root, keys, self.size, self.use_depth, self.max_depth_m, self.depth_encoding)
+        name = cache_fingerprint(self.root, keys, self.size, self.use_depth, self.max_depth_m, self.depth_encoding,
+                                 self.resize)
         cache = ResizedImageCache(cache_dir / name)
         sizes_file = cache.folder / "original_sizes.npy"
         if not cache.complete:
@@ -141,7 +200,11 @@ class TowelDataset(Dataset):
 
             cache.folder.mkdir(parents=True, exist_ok=True)
             np.save(sizes_file, sizes)  # placeholder so the file exists before done.json
-            cache.build(len(self.samples), self.size, self.use_depth, load, f"caching {self.root.name}")
+            # Frame shapes from the headers first (short_side frames differ), so the
+            # files are allocated once.
+            shapes = (self.size if self.resize == "stretch"
+                      else [self.frame_shape(i) for i in range(len(self.samples))])
+            cache.build(len(self.samples), shapes, self.use_depth, load, f"caching {self.root.name}")
             np.save(sizes_file, sizes)
         sizes = np.load(sizes_file)
         self._original_sizes = {i: (int(h), int(w)) for i, (h, w) in enumerate(sizes)}
@@ -156,13 +219,21 @@ class TowelDataset(Dataset):
     # -- items --------------------------------------------------------------------------
 
     def labels(self, index: int, original_size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-        """((N, 2) corners, (N,) angles) of a sample in network pixels."""
-        return scale_points_corners(self.samples[index].points, original_size, self.size)
+        """((N, 2) corners, (N,) angles) of a sample in pixels of its whole resized frame."""
+        return scale_points_corners(self.samples[index].points, original_size, self.frame_shape(index, original_size))
 
     def __getitem__(self, item: int | tuple[int, int]) -> dict[str, Any]:
         epoch, index = item if isinstance(item, tuple) else (0, item)
         rgb, depth, original = self.load_resized(index)
+        frame = (int(rgb.shape[0]), int(rgb.shape[1]))
         corners, angles = self.labels(index, original)
+        offset = (0, 0)
+        if self.crop:
+            offset = random_crop_offset(frame, self.size, sample_generator(self.seed, epoch, index, "crop"))
+            (x0, y0), (crop_h, crop_w) = offset, self.size
+            rgb = rgb[y0:y0 + crop_h, x0:x0 + crop_w]
+            depth = None if depth is None else depth[y0:y0 + crop_h, x0:x0 + crop_w]
+            corners, angles = crop_labels(corners, angles, offset, self.size)
         if self.geometric is not None:
             rgb, depth, corners, angles = self.geometric(rgb, depth, corners, angles,
                                                          sample_generator(self.seed, epoch, index, "geometric"))
@@ -179,11 +250,14 @@ class TowelDataset(Dataset):
             "index": index,
             "key": self.samples[index].key,
             "original_size": original,
+            "network_size": frame,
+            "crop_offset": offset,
         }
         if self.with_targets:
             from training.targets import make_targets
 
-            targets = make_targets(corners, angles, self.size[0], self.size[1])
+            height, width = network_input.shape[-2:]
+            targets = make_targets(corners, angles, int(height), int(width))
             item_out["targets"] = {k: torch.as_tensor(v) for k, v in targets.items()}
         return item_out
 
@@ -197,7 +271,22 @@ def collate(items: list[dict[str, Any]]) -> dict[str, Any]:
         "index": torch.tensor([it["index"] for it in items]),
         "key": [it["key"] for it in items],
         "original_size": [it["original_size"] for it in items],
+        "network_size": [it["network_size"] for it in items],
+        "crop_offset": [it["crop_offset"] for it in items],
     }
     if "targets" in items[0]:
         batch["targets"] = {k: torch.stack([it["targets"][k] for it in items]) for k in items[0]["targets"]}
     return batch
+
+
+def shape_batches(dataset: TowelDataset, batch_size: int) -> list[list[int]]:
+    """Indices in batches of at most ``batch_size`` whose items share one shape, in index
+    order within each shape (whole short_side frames of a mixed 1:1 / 4:3 / 16:9 set
+    cannot be stacked together; stretched or cropped items all form one group)."""
+    groups: dict[tuple[int, int], list[int]] = {}
+    for index in range(len(dataset)):
+        groups.setdefault(tuple(dataset.item_shape(index)), []).append(index)
+    batches = []
+    for indices in groups.values():
+        batches += [indices[i:i + batch_size] for i in range(0, len(indices), batch_size)]
+    return sorted(batches, key=lambda batch: batch[0])

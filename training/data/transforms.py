@@ -4,6 +4,18 @@ Training and deployment must see images at the SAME scale (the reference impleme
 trained at 768x768 and inferred at full resolution, padded; we do not). Everything that
 maps between an original image and the network's input lives here, so the data loader
 and :class:`training.inference.GraspPointDetector` cannot drift apart.
+
+Two resize modes (``data.resize``, the rule itself in :mod:`dataset_contract.resize`):
+
+* ``stretch`` (the paper, and every paper config): any frame -> exactly the configured
+  (height, width), anisotropically (1920x1080 -> 768x768).
+* ``short_side``: the short side -> the configured side, the aspect kept (910x512 ->
+  455x256). Training then takes a random side x side crop (:func:`random_crop_offset`,
+  :func:`crop_labels`), because a batch needs one shape; inference runs the whole frame,
+  padded to a multiple of :data:`NETWORK_STRIDE` (:func:`pad_to_multiple`) and cropped
+  back, so a 16:9 frame is seen whole and unsquashed.
+
+Coordinates are (x, y) pixels with pixel centres at integers; sizes are (height, width).
 """
 
 from __future__ import annotations
@@ -13,10 +25,22 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from dataset_contract import approach_angle
 from dataset_contract.angles import scale_angles
 from dataset_contract.depth import encode_depth
+from dataset_contract.resize import RESIZE_MODES, check_resize_mode, resized_shape, short_side_of
+
+#: Inference inputs are padded to a multiple of this: DenseRegNet's deepest encoder stride
+#: (training.models.dense_regnet.INPUT_MULTIPLE, checked by a test; not imported so that
+#: data workers need not import timm).
+NETWORK_STRIDE = 32
+
+__all__ = ["NETWORK_STRIDE", "RESIZE_MODES", "angles_to_original", "as_size", "check_resize_mode", "crop_labels",
+           "network_shape", "pad_to_multiple", "points_to_network", "points_to_original", "prepare_depth",
+           "random_crop_offset", "resize_depth", "resize_rgb", "scale_points", "scale_points_corners",
+           "short_side_of", "to_input_tensor", "unpad"]
 
 
 def as_size(size: int | Sequence[int]) -> tuple[int, int]:
@@ -27,8 +51,17 @@ def as_size(size: int | Sequence[int]) -> tuple[int, int]:
     return height, width
 
 
+def network_shape(original_size: tuple[int, int], size: int | Sequence[int], mode: str = "stretch") -> tuple[int, int]:
+    """(height, width) of the network's view of a whole frame of ``original_size`` =
+    (height, width): ``size`` itself under ``stretch``; the short side at ``size`` with the
+    frame's aspect under ``short_side`` (dataset_contract.resize has the rounding rule)."""
+    return resized_shape(original_size, size, mode)
+
+
 def resize_rgb(rgb: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """(H, W, 3) uint8 -> (h, w, 3) uint8; anisotropic, as the paper (1920x1080 -> 768x768).
+    """(H, W, 3) uint8 -> (h, w, 3) uint8 at exactly ``size`` = (h, w) (anisotropic when
+    the aspects differ, as the paper's 1920x1080 -> 768x768; pass :func:`network_shape`
+    for the aspect-preserving mode).
 
     Area interpolation when shrinking avoids the aliasing that would make a corner's
     appearance depend on the source resolution."""
@@ -100,6 +133,55 @@ def scale_points_corners(points: np.ndarray, original_size: tuple[int, int],
     corners = points_to_network(np.asarray(points, dtype=np.float64).reshape(-1, 4)[:, :2], original_size, size)
     angles = approach_angle(rows) if len(rows) else np.zeros(0)
     return corners, angles
+
+
+def random_crop_offset(shape: tuple[int, int], crop: tuple[int, int], generator: torch.Generator) -> tuple[int, int]:
+    """(x0, y0) of a uniformly random ``crop`` = (h, w) window inside ``shape`` = (H, W),
+    drawn from ``generator`` (one per (seed, epoch, index), so reruns crop alike)."""
+    (height, width), (crop_h, crop_w) = shape, crop
+    if crop_h > height or crop_w > width:
+        raise ValueError(f"crop {crop_w}x{crop_h} does not fit in a {width}x{height} image")
+    x0 = int(torch.randint(0, width - crop_w + 1, (), generator=generator))
+    y0 = int(torch.randint(0, height - crop_h + 1, (), generator=generator))
+    return x0, y0
+
+
+def crop_labels(corners: np.ndarray, angles: np.ndarray, offset: tuple[int, int],
+                crop: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Labels of the ``crop`` = (h, w) window at ``offset`` = (x0, y0): (N, 2) corners x, y
+    and (N,) angles -> the corners that fall in the window, in window pixels.
+
+    A corner belongs to the pixel whose square contains it (pixel centres at integers, so
+    pixel i spans [i - 0.5, i + 0.5)); corners outside are dropped, not clamped, so the
+    training targets are built from the corners the crop really shows. A translation does
+    not turn anything, so the kept angles are unchanged."""
+    corners = np.asarray(corners, dtype=np.float64).reshape(-1, 2)
+    angles = np.asarray(angles, dtype=np.float64).reshape(-1)
+    shifted = corners - np.asarray(offset, dtype=np.float64)
+    crop_h, crop_w = crop
+    inside = ((shifted[:, 0] >= -0.5) & (shifted[:, 0] < crop_w - 0.5) &
+              (shifted[:, 1] >= -0.5) & (shifted[:, 1] < crop_h - 0.5))
+    return shifted[inside], angles[inside]
+
+
+def pad_to_multiple(image: torch.Tensor, multiple: int = NETWORK_STRIDE) -> torch.Tensor:
+    """(B, C, H, W) -> (B, C, H', W') with H', W' the next multiples of ``multiple``,
+    padded at the bottom and right by repeating the edge (as DenseRegNet pads internally).
+
+    The detector pads explicitly, rather than relying on the model, so that the ONNX graph
+    (traced once) sees only stride-multiple shapes and stays valid for any frame size;
+    :func:`unpad` takes the outputs back to (H, W), the original pixels staying where
+    they were."""
+    height, width = image.shape[-2:]
+    pad_h, pad_w = (-height) % multiple, (-width) % multiple
+    if not (pad_h or pad_w):
+        return image
+    return F.pad(image, (0, pad_w, 0, pad_h), mode="replicate")
+
+
+def unpad(tensor: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
+    """(..., H', W') -> (..., h, w): the top-left ``size`` = (h, w) part (undoes :func:`pad_to_multiple`)."""
+    return tensor[..., : size[0], : size[1]]
 
 
 def to_input_tensor(rgb: np.ndarray | torch.Tensor, depth: np.ndarray | None) -> torch.Tensor:
