@@ -141,12 +141,25 @@ class LightsConfig:
 
 @dataclass(frozen=True)
 class TexturesConfig:
-    split: str = "train"                          # train | test | all (see simgen/textures.py for the rule)
-    resolution: int = 256
+    split: str = "train"                          # train | test | all (see simgen/textures/__init__.py)
+    resolution: int = 384                         # towel texture side (texels); clutter uses half
+    table_resolution: int = 640                   # tiled table cover: <= 1.5 px per texel at 0.8 m repeat, 0.75 m
+    room_resolution: int = 512                    # floor, wall, paper and book textures (TextureSource.floor...)
     towel_families: dict[str, float] = field(default_factory=lambda: {
-        "plain_white": 1.0, "plain_pastel": 1.0, "checkered": 1.0, "stripes": 1.0, "waffle": 1.0, "linen": 1.0})
+        "plain_white": 2.0, "plain_pastel": 0.5, "checkered": 1.5, "stripes": 1.5, "waffle": 2.0, "linen": 1.0,
+        "printed": 0.5})
     table_families: dict[str, float] = field(default_factory=lambda: {
-        "wood": 1.0, "tablecloth": 1.0, "plain_desk": 1.0, "poster": 1.0})
+        "wood": 1.0, "tablecloth": 1.5, "plain_desk": 1.0, "poster": 1.0, "photo": 1.0})
+    floor_families: dict[str, float] = field(default_factory=lambda: {
+        "floor_planks": 1.0, "floor_tiles": 1.0, "floor_carpet": 1.0, "floor_concrete": 1.0, "photo": 1.5})
+    wall_families: dict[str, float] = field(default_factory=lambda: {
+        "wall_paint": 2.0, "wall_stripes": 1.0, "wall_pattern": 1.0, "wall_brick": 1.0, "photo": 1.0})
+    paper_families: dict[str, float] = field(default_factory=lambda: {
+        "paper_printed": 2.0, "paper_ruled": 1.0, "photo": 0.5})
+    book_families: dict[str, float] = field(default_factory=lambda: {"book_cover": 2.0, "photo": 1.0})
+    hem_probability: float = 0.8                  # towels with a hemmed border
+    logo_probability: float = 0.25                # towels with a printed logo and word
+    tag_probability: float = 0.35                 # towels with a hanging loop or a sewn label at one corner
     user_image_dir: str | None = None             # optional folder of images used as extra textures
     user_image_probability: float = 0.0           # chance that a towel/table texture comes from that folder
 

@@ -41,6 +41,7 @@ from simgen.physics import CrumpleSimulation
 from simgen.render import OffscreenRenderer
 from simgen.scene import CLUTTER_KINDS, TOWEL_INSTANCE, LightParams, Scene, SceneSpec, build_scene
 from simgen.textures import SPLITS, TABLE_FAMILIES, TOWEL_FAMILIES, TextureSource
+from simgen.towel_tag import draw_towel_tag
 from simgen.version import GENERATOR_VERSION
 
 _STREAMS = ("towel", "textures", "clutter", "lights", "crumple", "camera", "effects", "placement")
@@ -68,8 +69,7 @@ class TowelSampler:
         self.intrinsics = Intrinsics.create(self.camera.width, self.camera.height, self.camera.fx, self.camera.fy,
                                             self.camera.cx, self.camera.cy)
         t = self.textures
-        self.texture_source = TextureSource(t.split, t.resolution, t.towel_families, t.table_families,
-                                            t.user_image_dir, t.user_image_probability)
+        self.texture_source = TextureSource.from_config(t)
         self._renderers: dict[tuple[int, int], OffscreenRenderer] = {}
 
     def _validate(self) -> None:
@@ -213,9 +213,10 @@ class TowelSampler:
             element_thickness_m=tc.element_thickness_m, tendon_stiffness=tc.tendon_stiffness,
             tendon_damping=tc.tendon_damping)
         trng = streams["textures"]
-        towel_family, towel_tex = self.texture_source.towel(trng)
+        towel_family, towel_tex, towel_details = self.texture_source.towel_with_details(trng, towel.size_m)
         table_family, table_tex = self.texture_source.table(trng)
         repeat = float(trng.uniform(0.25, 0.8))
+        tag = draw_towel_tag(trng, self.textures.tag_probability)
         clutter = draw_clutter(streams["clutter"], self.scene.clutter, self.texture_source)
         lights, light_meta = self._draw_lights(streams["lights"])
         sc = self.scene
@@ -231,9 +232,11 @@ class TowelSampler:
             lights=lights, ambient=light_meta["ambient"], headlight=light_meta["headlight"],
             intrinsics=self.intrinsics, physics=physics,
             shadow_size=self.render.shadow_size, multisamples=self.render.multisamples,
-            shadow_clip=self.render.shadow_clip)
+            towel_tag=tag, shadow_clip=self.render.shadow_clip)
         draws = dict(towel=towel.as_meta(), textures=dict(split=self.textures.split, towel=towel_family,
-                                                          table=table_family, table_repeat_m=repeat),
+                                                          table=table_family, table_repeat_m=repeat,
+                                                          towel_details=towel_details,
+                                                          towel_tag=tag.as_meta() if tag else None),
                      lights=light_meta, clutter=[o.as_meta() for o in clutter])
         return spec, draws
 

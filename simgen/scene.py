@@ -20,6 +20,7 @@ from simgen.camera import CameraPose, Intrinsics
 from simgen.cloth import TOWEL_NAME, ClothHandle, TowelParams, add_ellipsoid_grid, flexcomp_xml
 from simgen.config import PhysicsConfig
 from simgen.meshes import MESH_KINDS, make_mesh
+from simgen.towel_tag import TowelTag, add_towel_tag
 
 PRIMITIVE_KINDS = ("box", "sphere", "cylinder", "capsule", "ellipsoid")
 CLUTTER_KINDS = PRIMITIVE_KINDS + MESH_KINDS
@@ -98,6 +99,7 @@ class SceneSpec:
     shadow_size: int
     multisamples: int
     shadow_clip: float
+    towel_tag: TowelTag | None = None             # a loop or label at one towel corner (simgen.towel_tag)
 
 
 class Scene:
@@ -212,6 +214,8 @@ def build_scene(s: SceneSpec) -> Scene:
               texrepeat=[1.0 / s.table_texture_repeat_m, 1.0 / s.table_texture_repeat_m], texuniform=True)
     if s.towel.model == "ellipsoid_grid":
         add_ellipsoid_grid(spec, s.towel, "towel", p.contact_solref, p.contact_solimp)
+    if s.towel_tag is not None:
+        add_towel_tag(spec, s.towel_tag, s.towel)
     for k, obj in enumerate(s.clutter):
         _add_clutter(spec, k, obj, p)
     for i, light in enumerate(s.lights):
