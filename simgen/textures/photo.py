@@ -52,6 +52,9 @@ SURFACE_FILES = {
 PRINT_FILES = ("astronaut.png", "rocket.jpg", "hubble_deep_field.jpg", "coffee.png", "chelsea.png",
                "camera.png", "coins.png")
 PAPER_FILES = ("text.png",)
+#: Tint ranges (hue, saturation) per grey surface photo: red-brown bricks, green grass, greyish stone.
+_TINTS = {"brick.png": ((0.0, 0.09), (0.25, 0.6)), "grass.png": ((0.17, 0.33), (0.25, 0.6)),
+          "gravel.png": ((0.0, 1.0), (0.0, 0.15))}
 
 
 def in_split(name: str, split: str) -> bool:
@@ -128,7 +131,8 @@ def surface(rng: np.random.Generator, res: int, split: str, name: str) -> np.nda
     grey = make_seamless(grey)
     contrast = split_uniform(rng, 0.7, 1.4, split)
     grey = 0.5 + contrast * (grey - grey.mean())
-    tint = hsv(split_uniform(rng, 0.0, 1.0, split), split_uniform(rng, 0.0, 0.3, split),
+    hue, saturation = _TINTS.get(name, ((0.0, 1.0), (0.0, 0.15)))
+    tint = hsv(split_uniform(rng, *hue, split), split_uniform(rng, *saturation, split),
                split_uniform(rng, 0.55, 1.0, split))
     return (grey * 2.0 * np.asarray(tint, np.float32)[None, None] * 0.85).astype(np.float32)
 
