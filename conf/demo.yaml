@@ -6,13 +6,18 @@ threads: 2                  # torch threads; the one data worker needs ~10 % of 
 
 generation:
   workers: 2
-  # 256x256 renders of the default camera (same field of view: fx scales with the width).
+  # simgen's default robot-like camera (per-sample aspect 1:1, 4:3 or 16:9; towel 8-70 % of
+  # the frame width), rendered with the short side at 256 px (256x256, 341x256, 455x256),
+  # and its other v2 defaults (rooms, hard negatives, ViCoS configuration recipes).
   # Settling at 0.12 m/s (labels are read from the same final state as the render, so they
-  # stay exact) rejected 27 % of attempts instead of 68 % in a trial, about 3x faster.
-  common_overrides: [camera.width=256, camera.height=256, camera.fx=309.0195, camera.fy=309.0195, preset=fast,
-                     crumple.settle.speed_threshold_m_s=0.12, crumple.settle.max_time_s=6]
+  # stay exact) rejected 27 % of attempts instead of 68 % in a v1 trial, about 3x faster.
+  common_overrides: [camera.short_side=256, preset=fast, crumple.settle.speed_threshold_m_s=0.12,
+                     crumple.settle.max_time_s=6]
+  # Sized to the 30-minute budget: a v2 sample costs ~3.2 s of CPU with these overrides
+  # (benchmarks/bench_simgen.py, 10 samples, machine load 2.9; v1 cost 0.8 s), so the
+  # 500 + 100 + 240 (shift suite) images take ~18 min on 2 workers, training ~10 min.
   train:
-    n: 1000
+    n: 500
     seed: 1
     overrides: [textures.split=train]
   test:
@@ -27,6 +32,45 @@ calibration_images: 100     # training images used to pick the detection thresho
 candidate_threshold: 0.05   # peaks kept for the threshold sweep
 gallery_images: 16
 report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the report's breakdown table
+# (the ViCoS configuration class, tag `configuration`, has its own table in the paper's class order)
+
+# Held-out sets that each move one axis away from the training distribution (training.shift_suite;
+# docs/shift_suite.md). Each set's overrides are added to generation.common_overrides; every set
+# but unseen_textures keeps the training textures, so only its own axis moves. `reuse: test` scores
+# the demo's test set instead of generating another. Rerun alone: python -m training.shift_suite
+shift_suite:
+  enabled: true
+  n: 40                  # images per generated set (~55 s of simgen each on 2 workers; 60 would add ~3 min)
+  reference: in_distribution
+  target_ratio: 0.9      # a set passes when its F1@20 is at least this fraction of the reference's
+  sets:
+    in_distribution:
+      description: the training distribution with a new seed (the reference row).
+      seed: 11
+      overrides: [textures.split=train]
+    unseen_textures:
+      description: texture parameters never used in training (the demo's main test set).
+      reuse: test
+    small_towel_wide_frame:
+      description: 16:9 frames only, camera 1.3-1.6 m away (a small towel in a wide view).
+      seed: 12
+      overrides: [textures.split=train, camera.aspect=16:9, "camera.distance_range_m=[1.3,1.6]"]
+    room_furniture:
+      description: a smaller, fuller room than training's (more furniture, 4-8 hard negatives near the towel).
+      seed: 13
+      overrides: [textures.split=train, scene=room_dense]
+    hard_light:
+      description: hard sun light only, deep sharp shadows (training draws sun, soft and lamps equally).
+      seed: 14
+      overrides: [textures.split=train, lights=sun]
+    folded_only:
+      description: folded towels only (ViCoS classes fold_1x and fold_2x).
+      seed: 15
+      overrides: [textures.split=train, crumple=folded_only]   # conf/crumple/folded_only.yaml: the other 8 classes at 0
+    kinect_v2_frame:
+      description: the ViCoS Kinect V2 camera (1920x1080 intrinsics) scaled to short side 256.
+      seed: 16
+      overrides: [textures.split=train, camera=kinect_v2]
 
 hydra:
   run:

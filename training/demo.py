@@ -1,11 +1,16 @@
 """``make demo`` / ``python -m training.demo``: the whole loop on a CPU, end to end.
 
-1. Generate a small synthetic training set with simgen (training textures) and a held-out
+1. Generate a small synthetic training set with simgen (training textures, simgen's
+   default robot-like camera: 1:1, 4:3 and 16:9 frames at one short side) and a held-out
    test set whose textures were never seen in training (the test texture split).
-2. Train a small DenseRegNet (ImageNet MobileNetV2, offline weights) for a bounded time.
+2. Train a small DenseRegNet (ImageNet MobileNetV2, offline weights) for a bounded time,
+   on aspect-preserving random crops (``data.resize=short_side``).
 3. Pick the detection threshold on training images (never on the test set), evaluate on
-   the held-out set with the evaluation package, and write runs/demo/report.md with the
-   metrics table, the PR curve and an overlay gallery.
+   the held-out set with the evaluation package (whole frames), and write
+   runs/demo/report.md with the metrics table, the breakdowns (by ViCoS configuration
+   class and by simgen tag), the PR curve and an overlay gallery.
+4. Run the shift suite (training.shift_suite): held-out sets that each move one axis
+   away from the training distribution, with their F1 as a ratio of in-distribution F1.
 
 Every step resumes: generation skips finished samples (simgen's own resume), training
 continues from last.pt within its time budget, evaluation is cheap and reruns.
@@ -32,11 +37,14 @@ from dataset_contract.io import atomic_write_bytes, atomic_write_json
 DONE_MARKER = ".demo_generation.json"
 
 
-def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str]) -> tuple[Path, float]:
+def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str],
+             capture_errors: bool = False) -> tuple[Path, float]:
     """Run ``python -m simgen`` unless this exact request already finished (marker file);
     returns (dataset root, wall seconds the generation took when it ran).
 
-    simgen itself resumes an interrupted run (finished samples are skipped)."""
+    simgen itself resumes an interrupted run (finished samples are skipped). With
+    ``capture_errors`` simgen's stderr is collected (and echoed afterwards), so that a
+    failure (subprocess.CalledProcessError) carries the message the report shows."""
     request = {"n": n, "seed": seed, "overrides": list(overrides)}
     marker = out / DONE_MARKER
     if marker.is_file():
@@ -49,7 +57,13 @@ def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str
     print("[demo] " + " ".join(command[1:]), flush=True)
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     start = time.monotonic()
-    subprocess.run(command, check=True, env=env)
+    if capture_errors:
+        finished = subprocess.run(command, env=env, stderr=subprocess.PIPE, text=True)
+        sys.stderr.write(finished.stderr[-20000:])
+        if finished.returncode != 0:
+            raise subprocess.CalledProcessError(finished.returncode, command, stderr=finished.stderr[-4000:])
+    else:
+        subprocess.run(command, check=True, env=env)
     seconds = time.monotonic() - start
     atomic_write_json(marker, {**request, "wall_seconds": seconds})
     return out, seconds
@@ -62,16 +76,81 @@ def choose_threshold(results: dict[str, Any], tau_name: str) -> float:
 
 
 def evaluate_split(model, localizer, dataset, device: str, threshold: float, eval_size, candidate_threshold: float,
-                   batch_size: int = 8) -> tuple[dict[str, Any], dict]:
-    """(results dict, predictions) of one dataset at one evaluation resolution."""
+                   batch_size: int = 8, eval_resize: str | None = None,
+                   predictions: dict | None = None) -> tuple[dict[str, Any], dict]:
+    """(results dict, predictions) of one dataset at one evaluation resolution
+    (``eval_resize``: how images reach ``eval_size``; default the dataset's resize mode).
+
+    Pass the ``predictions`` of an earlier call to score them again (another threshold or
+    resolution) without running the network a second time."""
     from evaluation import evaluate_predictions
     from training.inference import predict_dataset
 
-    predictions = predict_dataset(model, localizer, dataset, device, batch_size=batch_size,
-                                  threshold=candidate_threshold)
+    if predictions is None:
+        predictions = predict_dataset(model, localizer, dataset, device, batch_size=batch_size,
+                                      threshold=candidate_threshold)
     results = evaluate_predictions(dataset.samples, predictions, eval_size=eval_size, score_threshold=threshold,
-                                   breakdown_tags=None)
+                                   breakdown_tags=None, eval_resize=eval_resize or dataset.resize)
     return results, predictions
+
+
+def calibrate_threshold(detector, train_root: Path, images: int,
+                        candidate_threshold: float) -> tuple[float, dict[str, Any]]:
+    """(threshold, results at it) from the first ``images`` training images: the score of
+    the best per-image F1@20px there, so the test sets never choose their own threshold."""
+    from training.data import TowelDataset
+    from training.shift_suite import detector_dataset_args
+
+    calibration = TowelDataset(train_root, split="all", limit=images, with_targets=False,
+                               **detector_dataset_args(detector))
+    results, predictions = evaluate_split(detector.model, detector.localizer, calibration, "cpu",
+                                          candidate_threshold, None, candidate_threshold)
+    threshold = choose_threshold(results, "20px")
+    results, _ = evaluate_split(detector.model, detector.localizer, calibration, "cpu", threshold, None,
+                                candidate_threshold, predictions=predictions)
+    return threshold, results
+
+
+def paper_scale_name(resize: str) -> str:
+    """Row name of the paper-resolution evaluation: 768x768 (stretch) or short side 768."""
+    return "test (768x768)" if resize == "stretch" else "test (short side 768)"
+
+
+def configuration_table(results: dict[str, Any], tau: str = "20px"):
+    """Results by ViCoS configuration class (tag ``configuration``), one row per class in
+    the paper's Table III order, then "other"; classes without images show as such, so a
+    class simgen never produced is visible rather than missing."""
+    from dataset_contract.configurations import CONFIGURATION_CLASSES, DESCRIPTIONS, OTHER
+    from evaluation.tables import Table
+
+    groups = results.get("by_tag", {}).get("configuration", {})
+    names = [*CONFIGURATION_CLASSES, OTHER, *sorted(set(groups) - {*CONFIGURATION_CLASSES, OTHER})]
+    rows = []
+    for name in names:
+        metrics = groups.get(name)
+        if metrics is None and name not in CONFIGURATION_CLASSES:
+            continue
+        cells = ["-", "-", "-"] if metrics is None else [
+            _percent(metrics.get(f"precision@{tau}")), _percent(metrics.get(f"recall@{tau}")),
+            _percent(metrics.get(f"f1@{tau}"))]
+        rows.append([f"`{name}`", DESCRIPTIONS.get(name, "(not a ViCoS class)"),
+                     "0" if metrics is None else str(metrics["num_images"]), *cells])
+    return Table(caption=f"Test results by ViCoS configuration class at {tau} (per-image averaged)",
+                 header=["Class", "Configuration", "Images", "P [%]", "R [%]", f"F1@{tau} [%]"], rows=rows)
+
+
+def _percent(value: Any) -> str:
+    return "-" if value is None or not np.isfinite(value) else f"{100.0 * float(value):.1f}"
+
+
+def image_sizes(samples: Sequence[Any]) -> str:
+    """The distinct image sizes of a set, most frequent first ("455x256 (40), 256x256 (35), ...")."""
+    counts: dict[str, int] = {}
+    for sample in samples:
+        width, height = sample.read_image_size()
+        counts[f"{width}x{height}"] = counts.get(f"{width}x{height}", 0) + 1
+    ordered = sorted(counts.items(), key=lambda item: -item[1])
+    return ", ".join(f"{size} ({count})" for size, count in ordered) if len(ordered) > 1 else ordered[0][0]
 
 
 def format_report(sections: dict[str, Any]) -> str:
@@ -85,21 +164,24 @@ def format_report(sections: dict[str, Any]) -> str:
         f"Held-out synthetic test set ({sections['num_test']} images, textures never seen in training), "
         f"model trained on {sections['num_train']} synthetic images.",
         "",
-        f"**F1@20px = {100 * m['f1@20px']:.1f} %** (per-image averaged, native {sections['image_size']} "
-        f"resolution, threshold {sections['threshold']:.3f} chosen on training images).",
+        f"**F1@20px = {100 * m['f1@20px']:.1f} %** (per-image averaged, at the images' native resolution: "
+        f"{sections['image_size']}; threshold {sections['threshold']:.3f} chosen on training images).",
         "",
         "## Metrics",
         "",
         ablation_table(sections["table_runs"]).render("markdown"),
         methods_table(sections["table_runs"]).render("markdown"),
-        "Rows: `test (native)` evaluates in the generated images' own pixels; `test (768x768)` maps "
-        "them to the paper's evaluation resolution first (a 20 px tolerance is then 3x stricter); "
+        f"Rows: `test (native)` evaluates in the generated images' own pixels; `{sections['paper_row']}` maps "
+        "them to the paper's evaluation resolution first (768 px against the demo's 256: a 20 px tolerance "
+        "is then 3x stricter; under `short_side` every image keeps its aspect, the short side at 768); "
         "`train (native)` is a sample of the training images (the generalisation gap).",
         "",
         f"Best F1@20px over the threshold sweep on the test set (an oracle, not the headline): "
         f"{100 * m.get('best_f1@20px', float('nan')):.1f} % at s={m.get('best_f1_threshold@20px', float('nan')):.3f}.",
         "",
+        *_configuration_section(sections["test_native"]),
         *_breakdown_section(sections["test_native"], sections.get("report_tags", ()), tag_table),
+        *sections.get("shift_lines", []),
         "## Precision-recall (test, native resolution)",
         "",
         "![PR curve](pr_curve.png)",
@@ -117,15 +199,26 @@ def format_report(sections: dict[str, Any]) -> str:
     ]
     lines += [f"| {name} | {seconds / 60:.1f} |" for name, seconds in sections["timings"].items()]
     lines += ["", f"Training: {sections['train_steps']} steps, {sections['train_minutes']:.1f} min of training "
-              f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']}.", "",
+              f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']} "
+              f"(resize `{sections['resize']}`).", "",
               "Command: `make demo` (= `python -m training.demo`; Hydra overrides as in conf/demo.yaml).", ""]
     return "\n".join(lines)
+
+
+def _configuration_section(results: dict[str, Any]) -> list[str]:
+    """Markdown lines of the test results by ViCoS configuration class, or a note that the
+    data carries no ``configuration`` tag (simgen before v2)."""
+    header = ["## By ViCoS configuration class (test, native resolution)", ""]
+    if "configuration" not in results.get("by_tag", {}):
+        return [*header, "The test set has no `configuration` tag (generated by a simgen that does not label it).",
+                ""]
+    return [*header, configuration_table(results).render("markdown")]
 
 
 def _breakdown_section(results: dict[str, Any], tags: Sequence[str], tag_table) -> list[str]:
     """Markdown lines of the test results by simgen tag (crumple mode, visible corners, ...):
     where the detector fails, not just how often."""
-    present = [tag for tag in tags if tag in results.get("by_tag", {})]
+    present = [tag for tag in tags if tag in results.get("by_tag", {}) and tag != "configuration"]
     if not present:
         return []
     return ["## Where it fails (test, native resolution)", "",
@@ -154,6 +247,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     from training.checkpoint import load_checkpoint
     from training.data import TowelDataset
     from training.inference import GraspPointDetector
+    from training.shift_suite import detector_dataset_args
     from training.train import run as train_run
 
     torch.set_num_threads(int(cfg.threads))
@@ -170,40 +264,48 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     detector = GraspPointDetector.from_checkpoint(checkpoint)
     model = detector.model
     state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
-    dataset_args = {"size": detector.size, "channels": detector.channels, "max_depth_m": detector.max_depth_m,
-                    "depth_encoding": detector.depth_encoding}
-    calibration = TowelDataset(train_root, split="all", limit=int(cfg.calibration_images), **dataset_args)
     candidate = float(cfg.candidate_threshold)
-    train_results, _ = evaluate_split(model, detector.localizer, calibration, "cpu", candidate, None, candidate)
-    threshold = choose_threshold(train_results, "20px")
-    train_results, _ = evaluate_split(model, detector.localizer, calibration, "cpu", threshold, None, candidate)
-    test_set = TowelDataset(test_root, split="all", **dataset_args)
+    threshold, train_results = calibrate_threshold(detector, train_root, int(cfg.calibration_images), candidate)
+    test_set = TowelDataset(test_root, split="all", with_targets=False, **detector_dataset_args(detector))
     native, predictions = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, None, candidate)
-    paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate)
+    paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate,
+                                    predictions=predictions)
     timings["evaluation"] = time.monotonic() - t
 
     from evaluation.evaluator import json_safe
 
-    runs = {"test (native)": native, "test (768x768)": paper_scale, "train (native)": train_results}
+    paper_row = paper_scale_name(detector.resize)
+    runs = {"test (native)": native, paper_row: paper_scale, "train (native)": train_results}
     atomic_write_bytes(out / "results.json", json.dumps(json_safe(runs), indent=1).encode())
     plot_pr_curve({"test (native)": native}, out / "pr_curve.png")
     write_gallery(test_set.samples, predictions, out / "gallery", count=int(cfg.gallery_images))
+
+    shift_lines: list[str] = []
+    shift_summary: dict[str, Any] = {}
+    if cfg.get("shift_suite") is not None and cfg.shift_suite.get("enabled", True):
+        from training.shift_suite import run_suite
+
+        t = time.monotonic()
+        shift_results, shift_lines = run_suite(cfg, detector, threshold, {"train": train_root, "test": test_root},
+                                               reused_results={"test": native})
+        shift_summary = {name: result.metrics.get("f1@20px") for name, result in shift_results.items()}
+        timings["shift suite (generation when it ran + evaluation)"] = time.monotonic() - t
     timings["total (this invocation)"] = time.monotonic() - start
-    first = open_dataset(test_root)[0].load_rgb().shape
     train_state = state
     sections = {
         "test_native": native, "table_runs": runs, "num_test": len(test_set),
-        "num_train": len(open_dataset(train_root)), "image_size": f"{first[1]}x{first[0]}", "threshold": threshold,
+        "num_train": len(open_dataset(train_root)), "image_size": image_sizes(test_set.samples),
+        "threshold": threshold, "paper_row": paper_row, "resize": detector.resize,
         "timings": timings, "train_steps": int(train_state["step"]),
         "train_minutes": float(train_state.get("elapsed_seconds", 0.0)) / 60,
         "model": state["model_config"].get("encoder"), "channels": detector.channels,
         "train_size": "x".join(str(v) for v in detector.size),
-        "report_tags": list(cfg.get("report_tags") or []),
+        "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],
                "train_f1@20px": train_results["metrics"]["f1@20px"], "threshold": threshold,
-               "minutes": timings["total (this invocation)"] / 60}
+               "minutes": timings["total (this invocation)"] / 60, "shift_f1@20px": shift_summary}
     print(f"[demo] {json.dumps(summary)}\n[demo] report: {out / 'report.md'}")
     return summary
 

@@ -1,7 +1,8 @@
 # @package _global_
 # CPU-scale training (used by training.demo): ImageNet MobileNetV2 (offline weights),
-# RGB-D at 256x256 with depth as height above the table, a time budget, a higher learning
-# rate for a short run.
+# RGB-D with the short side at 256 (aspect kept: 256x256 random crops for training, whole
+# frames for evaluation), depth as height above the table, a time budget, a higher
+# learning rate for a short run.
 defaults:
   - override /model: mobilenetv2
   - override /data: synthetic
@@ -9,23 +10,28 @@ defaults:
 name: cpu_demo
 data:
   size: 256
+  # Not the paper's stretch: simgen v2 frames are 1:1, 4:3 or 16:9, and squashing a 16:9
+  # frame to a square turns a right-angled corner lying diagonally into a 121 degree one.
+  resize: short_side
   # Not the paper's absolute depth: on the same 1000/100 demo images, held-out F1@20 went
   # from 0.821 (absolute) to 0.844 (see dataset_contract/depth.py for why).
   depth_encoding: table_height
   train:
     cache_dir: ${run_dir}/cache
-    geometric:            # a thousand images must generalise: add flips and transposition
+    geometric:            # a few hundred images must generalise: add flips and transposition
       _target_: training.data.GeometricAugmentation
 optim:
   optimizer:
     lr: 5.0e-4
 trainer:
   # Sized so the poly schedule runs to its end inside the budget (~0.45 s per batch of 4 with
-  # 2 threads and channels_last: 7 epochs of 1000 images took 13.5 min): a run cut off by
-  # max_minutes would stop with the learning rate still high.
-  epochs: 7
+  # 2 threads and channels_last: 7 epochs of 1000 images took 13.5 min; 10 epochs of the
+  # demo's 500 v2 images are 1250 steps, ~9.5 min): a run cut off by max_minutes would stop
+  # with the learning rate still high. simgen v2 samples cost ~4x v1's, so the demo trains
+  # on fewer images for fewer minutes to stay inside 30 minutes in all.
+  epochs: 10
   num_workers: 1
-  max_minutes: 16
+  max_minutes: 11
   eval_size: null
   checkpoint_every_steps: 200
   image_log_every_steps: 200

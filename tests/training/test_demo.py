@@ -1,5 +1,6 @@
 """The main job end to end at toy scale: simgen -> train -> threshold on training images ->
-evaluate on unseen textures -> report.md, PR curve and gallery; a rerun resumes."""
+evaluate on unseen textures -> report.md (with the configuration-class breakdown and the
+shift suite), PR curve and gallery; a rerun resumes; the suite reruns on its own."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import json
 
 import pytest
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 from pipeline_helpers import CONF, single_thread  # noqa: F401
 
 from training.demo import run
@@ -15,6 +17,15 @@ pytestmark = [pytest.mark.usefixtures("single_thread"), pytest.mark.slow, pytest
 
 TINY = ('train_overrides=["experiment=cpu_demo","model=tiny","data.size=64","trainer.max_steps=3",'
         '"trainer.num_workers=0","trainer.progress=false"]')
+#: Tiny shift sets with overrides simgen has today: a new seed, the reused test set, a wide
+#: frame (whole-frame evaluation of another aspect) and one override simgen does not know,
+#: which must be reported as failed without stopping the others.
+TINY_SETS = {
+    "in_distribution": {"seed": 11, "overrides": ["textures.split=train"]},
+    "unseen_textures": {"reuse": "test"},
+    "wide_frame": {"seed": 12, "overrides": ["textures.split=train", "camera.width=114", "camera.cx=null"]},
+    "not_yet_in_simgen": {"seed": 13, "overrides": ["camera.no_such_key=1"]},
+}
 
 
 def test_demo_runs_end_to_end_and_resumes(tmp_path):
@@ -22,10 +33,12 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
     overrides = [f"out={tmp_path / 'demo'}", "generation.train.n=3", "generation.test.n=2", "generation.workers=1",
                  'generation.common_overrides=["camera.width=64","camera.height=64","camera.fx=77.25",'
                  '"camera.fy=77.25","preset=fast","crumple=flat","scene=table_only"]', TINY,
-                 "calibration_images=3", "gallery_images=2", "threads=1"]
+                 "calibration_images=3", "gallery_images=2", "threads=1", "shift_suite.n=2"]
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="demo", overrides=overrides)
+        cfg.shift_suite.sets = OmegaConf.create(TINY_SETS)
         try:
-            summary = run(compose(config_name="demo", overrides=overrides))
+            summary = run(cfg)
         except Exception as error:  # no EGL/OSMesa here: a readable skip, not a failure
             if "GL" in str(error) or "render" in str(error).lower():
                 pytest.skip(f"off-screen rendering unavailable: {error}")
@@ -33,10 +46,31 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
         out = tmp_path / "demo"
         report = (out / "report.md").read_text()
         assert "F1@20px" in report and "pr_curve.png" in report and "gallery/gallery.jpg" in report
+        assert "ViCoS configuration class" in report and "## Shift suite" in report
         assert (out / "pr_curve.png").stat().st_size > 0 and (out / "gallery" / "gallery.jpg").is_file()
         results = json.loads((out / "results.json").read_text())
-        assert set(results) == {"test (native)", "test (768x768)", "train (native)"}
+        assert set(results) == {"test (native)", "test (short side 768)", "train (native)"}
+        assert results["test (short side 768)"]["meta"]["eval_resize"] == "short_side"
         assert 0.0 <= summary["f1@20px"] <= 1.0
-        first_steps = summary
-        again = run(compose(config_name="demo", overrides=overrides))  # everything done: skips and re-reports
-        assert again["f1@20px"] == first_steps["f1@20px"]
+
+        suite = json.loads((out / "shift_suite.json").read_text())
+        sets = suite["sets"]
+        assert list(sets) == list(TINY_SETS) and suite["reference"] == "in_distribution"
+        assert sets["not_yet_in_simgen"]["status"] == "failed" and "no_such_key" in sets["not_yet_in_simgen"]["error"]
+        for name in ("in_distribution", "unseen_textures", "wide_frame"):
+            assert sets[name]["status"] == "ok", sets[name]["error"]
+        assert sets["unseen_textures"]["f1@20px"] == pytest.approx(results["test (native)"]["metrics"]["f1@20px"])
+        assert sets["wide_frame"]["num_images"] == 2
+        reference = sets["in_distribution"]["f1@20px"]
+        if reference > 0:
+            assert sets["wide_frame"]["ratio_to_reference"] == pytest.approx(sets["wide_frame"]["f1@20px"] / reference)
+            assert sets["wide_frame"]["pass"] == (sets["wide_frame"]["ratio_to_reference"] >= 0.9)
+        assert "| not_yet_in_simgen |" in report and "not run:" in report
+
+        again = run(cfg)  # everything done: skips generation and training, re-reports
+        assert again["f1@20px"] == summary["f1@20px"]
+
+        from training.shift_suite import run as suite_run
+
+        alone = suite_run(cfg)  # the separate command on the demo's model gives the same numbers
+        assert alone["wide_frame"]["f1@20px"] == sets["wide_frame"]["f1@20px"]
