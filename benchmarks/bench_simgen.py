@@ -63,18 +63,23 @@ def _one_index(index: int) -> dict:
     """Generate (retrying rejected attempts) and write sample ``index``; CPU seconds per stage."""
     stages: dict[str, float] = collections.defaultdict(float)
     reasons: list[str] = []
+    retries: list[int] = []
+    hits: list[bool] = []
     cpu0 = time.process_time()
     for attempt in range(MAX_ATTEMPTS):
         out = _SAMPLER.generate(_SEED, index, attempt)
         for k, v in out.timing.items():
             stages[k] += v
         if out.accepted:
+            configuration = out.meta.get("configuration") or {}
+            retries.append(int(configuration.get("retries", 0)))
+            hits.append(configuration.get("class") == configuration.get("target"))
             t = time.process_time()
             _write(_OUT, index, out)
             stages["write"] += time.process_time() - t
             break
         reasons.append(out.rejection_reason)
-    return dict(cpu=time.process_time() - cpu0, stages=dict(stages), reasons=reasons)
+    return dict(cpu=time.process_time() - cpu0, stages=dict(stages), reasons=reasons, retries=retries, hits=hits)
 
 
 def run_pool(overrides: list[str], indices: list[int], workers: int, out_dir: str) -> dict:
@@ -92,7 +97,8 @@ def run_pool(overrides: list[str], indices: list[int], workers: int, out_dir: st
             stages[k] += v
         reasons.update(r["reasons"])
     return dict(cpu=sum(r["cpu"] for r in results), wall=wall, stages=dict(stages), reasons=dict(reasons),
-                attempts=len(indices) + sum(reasons.values()), samples=len(indices))
+                attempts=len(indices) + sum(reasons.values()), samples=len(indices),
+                retries=[x for r in results for x in r["retries"]], hits=[x for r in results for x in r["hits"]])
 
 
 def _noop(_: int) -> None:
@@ -112,8 +118,16 @@ def main() -> None:
     n = one["samples"]
     print(f"simgen benchmark: {n} samples, overrides={a.overrides or 'defaults'}")
     print(f"  CPU per accepted sample (1 process): {one['cpu'] / n:.3f} s   (wall {one['wall'] / n:.3f} s)")
-    for stage in ("build", "simulate", "render", "label", "write"):
+    for stage in ("build", "simulate", "render", "label", "write"):  # primitive/* are parts of simulate
         print(f"    {stage:9s} {one['stages'].get(stage, 0.0) / n:.3f} s")
+    primitives = {k.split("/", 1)[1]: v for k, v in one["stages"].items() if k.startswith("primitive/")}
+    if primitives:
+        print("  simulate, by primitive (CPU s per sample, retries included):")
+        for name, seconds in sorted(primitives.items(), key=lambda kv: -kv[1]):
+            print(f"    {name:16s} {seconds / n:.3f} s")
+    if one["retries"]:
+        print(f"  configuration retries: {np.mean(one['retries']):.2f} per sample (max {max(one['retries'])}); "
+              f"target class reached in {np.mean(one['hits']):.0%} of samples")
     rejected = one["attempts"] - n
     print(f"  attempts {one['attempts']}, rejected {rejected} ({rejected / one['attempts']:.1%}): {one['reasons']}")
     tp1, tpn = n / one["wall"], n / many["wall"]

@@ -2,8 +2,8 @@
 # Sample i of a run is a pure function of (seed, i) and the groups below.
 defaults:
   - towel: flexcomp
-  - scene: table_clutter
-  - crumple: mixed
+  - scene: room
+  - crumple: vicos
   - lights: random
   - textures: procedural
   - camera: default

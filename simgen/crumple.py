@@ -12,7 +12,9 @@ Modes (``crumple.mode_weights``), chosen to resemble the real dataset's configur
 - ``hang_drop``: held by one edge/corner patch at the drop height, swung, released;
 - ``crumple``: ``drop`` followed by 1-4 grasp actions (drag, lift, push) on patches;
 - ``fold``: dropped nearly flat, then folded once or twice by two hands along the
-  towel's own axes (fold line at a random fraction of its length).
+  towel's own axes (fold line at a random fraction of its length);
+- ``targeted``: laid down nearly flat, then arranged by a recipe of manipulation
+  primitives aimed at a ViCoS configuration class (simgen.recipes, simgen.primitives).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 from simgen.cloth import ClothHandle
 from simgen.config import CrumpleConfig
 
-CRUMPLE_MODES = ("flat", "drop", "hang_drop", "crumple", "fold")
+CRUMPLE_MODES = ("flat", "drop", "hang_drop", "crumple", "fold", "targeted")
 
 
 def _smoothstep(x: float) -> float:
@@ -61,25 +63,33 @@ class Grasp:
     swing: np.ndarray = field(default_factory=lambda: np.zeros(3))
     swing_hz: float = 0.0
     origin: list[np.ndarray] | None = None     # patch positions when the grasp starts
+    profile: str = "arc"                       # arc: up, across, down | lift_release: up, across, let go high
+    hold: float = 0.0                          # seconds the hand stays at its final target before letting go
+    force_scale: float = 1.0                   # multiplies the force cap (crumple.grasp_force_cap_weights)
 
     @property
     def end(self) -> float:
-        return self.start + self.duration
+        return self.start + self.duration + self.hold
 
     def targets(self, t: float, hand: int) -> np.ndarray:
         s = np.clip((t - self.start) / self.duration, 0.0, 1.0)
         base = self.origin[hand]
         if self.hold_only:
             return base + self.swing[None] * np.sin(2 * np.pi * self.swing_hz * (t - self.start))
+        if self.profile == "lift_release":  # up (first 60 %) and across, released at the top
+            offset = self.moves[hand] * _smoothstep(s) + np.array([0.0, 0.0, self.lift * _smoothstep(s / 0.6)])
+            return base + offset
         # up (first 30 %), across (20-80 %), down (last 30 %): lifting before moving makes the
         # hand raise a flap instead of dragging the whole towel over the table
         up = _smoothstep(s / 0.3) - _smoothstep((s - 0.7) / 0.3)
+        # a move is (3,) for the whole patch or (P, 3) per vertex (a flap turned over, simgen.primitives)
         offset = self.moves[hand] * _smoothstep((s - 0.2) / 0.6) + np.array([0.0, 0.0, self.lift * up])
-        return base + offset[None]
+        return base + offset
 
     def as_meta(self) -> dict:
         return dict(kind=self.kind, vertices=[int(p[len(p) // 2]) for p in self.patches], start_s=self.start,
-                    duration_s=self.duration, lift_m=self.lift, moves_m=[m.tolist() for m in self.moves])
+                    duration_s=self.duration, lift_m=self.lift,
+                    moves_m=[np.asarray(m).reshape(-1, 3).mean(0).tolist() for m in self.moves])
 
 
 def initial_pose(rng: np.random.Generator, cloth: ClothHandle, mode: str, cfg: CrumpleConfig,
@@ -90,6 +100,10 @@ def initial_pose(rng: np.random.Generator, cloth: ClothHandle, mode: str, cfg: C
     if mode == "flat":
         tilt = np.zeros(2)
         height = cloth.params.radius_m
+    elif mode == "laid":  # spread out by hand: nearly flat, a few centimetres up
+        tilt = np.radians(rng.uniform(-cfg.lay_tilt_max_deg, cfg.lay_tilt_max_deg, 2))
+        height = float(rng.uniform(*cfg.lay_height_range_m)) + 0.5 * float(max(cloth.params.size_m)) * \
+            float(np.abs(np.sin(tilt)).max())
     else:
         scale = 0.15 if mode == "fold" else 1.0
         tilt = np.radians(rng.uniform(-cfg.tilt_max_deg, cfg.tilt_max_deg, 2) * scale)

@@ -26,6 +26,7 @@ and theta come from dataset_contract.angles, the one place the ViCoS convention 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -54,6 +55,7 @@ class CornerLabel:
     angle_source: str             # image_bisector | projected_3d_bisector
     opening_deg: float
     ray_hit: str                  # none | towel | clutter | table
+    support: str | None = None    # on_table | on_cloth | covered, from the 3-D state (simgen.configuration)
 
     def point_row(self) -> np.ndarray:
         """(x1, y1, x2, y2) for the annotation file."""
@@ -63,7 +65,8 @@ class CornerLabel:
         return dict(index=self.index, vertex=self.vertex, position_m=self.position_m.tolist(),
                     pixel=self.pixel.tolist(), depth_m=self.depth_m, in_frame=self.in_frame, visible=self.visible,
                     hidden_reason=self.hidden_reason, angle_rad=self.theta, angle_deg=float(np.degrees(self.theta)),
-                    angle_source=self.angle_source, opening_deg=self.opening_deg, ray_hit=self.ray_hit)
+                    angle_source=self.angle_source, opening_deg=self.opening_deg, ray_hit=self.ray_hit,
+                    support=self.support)
 
 
 def corner_angle(corner_px: np.ndarray, edge_a_px: np.ndarray, edge_b_px: np.ndarray,
@@ -172,6 +175,21 @@ def _depth_clear(depth: np.ndarray, pixel: np.ndarray, z: float, tol: float, rad
     win = depth[max(0, v - radius):min(h, v + radius + 1), max(0, u - radius):min(w, u + radius + 1)]
     win = np.where(win > 0, win, np.inf)  # no surface behind = clear
     return bool((win >= z - tol).any())
+
+
+def with_supports(labels: list[CornerLabel], supports: tuple[str, ...]) -> list[CornerLabel]:
+    """Attach each corner's 3-D support; a corner under another layer of towel is hidden.
+
+    The ray and depth tests can see the tip of a corner that peeks out a few millimetres
+    from under a fold; a gripper cannot take it, and ViCoS counts it hidden, so the 3-D
+    rule (simgen.configuration) overrides the view here.
+    """
+    out = []
+    for label, support in zip(labels, supports):
+        if support == "covered" and label.visible:
+            label = dataclasses.replace(label, visible=False, hidden_reason="self_occluded")
+        out.append(dataclasses.replace(label, support=support))
+    return out
 
 
 def visible_points(labels: list[CornerLabel]) -> np.ndarray:

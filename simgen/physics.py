@@ -11,6 +11,7 @@ raised.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import mujoco
@@ -52,6 +53,8 @@ class CrumpleSimulation:
         self.mass = float(scene.spec.towel.mass_kg)
         self.weight = self.mass * GRAVITY
         self.steps = 0
+        #: CPU seconds per primitive (and lay_down, settle), for benchmarks only: never in meta
+        self.primitive_cpu: dict[str, float] = {}
         self._still = 0
         self._snapshot: np.ndarray | None = None
         self._half = np.asarray(scene.spec.table_half_size_m)
@@ -108,6 +111,104 @@ class CrumpleSimulation:
         reason = self._final_check()
         return self._result(reason is None, reason, record, start_meta, folds_done)
 
+    # ------------------------------------------------------------------ primitive sequences
+    def lay_down(self, rng: np.random.Generator) -> SimulationResult:
+        """Drop the towel nearly flat from a few centimetres and wait until it lies still.
+
+        The start of every recipe: a person spreads a towel on the table before arranging it.
+        The landed state can be saved with :meth:`snapshot` and restored for a retry.
+        """
+        clock = time.process_time()
+        start, start_meta = initial_pose(rng, self.cloth, "laid", self.cfg, self.yaw_range_deg)
+        self.cloth.set_positions(self.data, start)
+        mujoco.mj_forward(self.model, self.data)
+        self.model.opt.iterations = self.cfg.physics.motion_iterations
+        self._still, self._snapshot = 0, None
+        try:
+            while not (self.data.time > 0.1 and self._settled()):
+                if self.data.time > self.cfg.settle.max_time_s:
+                    return self._result(False, "not_settled", [], start_meta, 0)
+                self.data.xfrc_applied[:] = 0
+                self._step()
+        except _Unstable as err:
+            return self._result(False, err.reason, [], start_meta, 0)
+        self._charge(["lay_down"], clock)
+        return self._result(True, None, [], start_meta, 0)
+
+    def _charge(self, names: list[str], since: float) -> float:
+        now = time.process_time()
+        for name in names:
+            self.primitive_cpu[name] = self.primitive_cpu.get(name, 0.0) + (now - since) / len(names)
+        return now
+
+    def snapshot(self) -> dict:
+        """Everything a retry must start from: MuJoCo's full integration state (positions,
+        velocities, warm start, plastic strain, time), the solver settings a sequence changes,
+        and the step counter (the settling windows are phased on it)."""
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_PLASTIC
+        state = np.empty(mujoco.mj_stateSize(self.model, spec))
+        mujoco.mj_getState(self.model, self.data, state, spec)
+        return dict(state=state, spec=spec, damping=self.model.dof_damping.copy(),
+                    iterations=int(self.model.opt.iterations), steps=self.steps)
+
+    def restore(self, saved: dict) -> None:
+        mujoco.mj_setState(self.model, self.data, saved["state"], saved["spec"])
+        self.data.xfrc_applied[:] = 0
+        self.model.dof_damping[:] = saved["damping"]
+        self.model.opt.iterations = saved["iterations"]
+        self.steps = saved["steps"]
+        self._still, self._snapshot = 0, None
+        mujoco.mj_forward(self.model, self.data)
+
+    def execute(self, rng: np.random.Generator, steps: list[list[tuple[str, dict]]]) -> SimulationResult:
+        """Run primitive steps in order (each planned from the state when it starts), then settle.
+
+        A step's primitives run together; the next step starts once its grasps have ended
+        and the towel has slowed down (or after ``step_pause_max_s``).
+        """
+        from simgen.primitives import ANCHORED, PLANNERS, anchor
+
+        cfg = self.cfg
+        record: list[dict] = []
+        grasps: list[Grasp] = []
+        folds = 0
+        t_budget = self.data.time + cfg.settle.max_time_s
+        self.model.opt.iterations = cfg.physics.motion_iterations
+        clock = time.process_time()
+        try:
+            for step in steps:
+                t0 = self.data.time + 0.02
+                positions = self.cloth.positions(self.data)
+                current: list[Grasp] = []
+                for hand, (name, kwargs) in enumerate(step):
+                    planned, meta = PLANNERS[name](rng, self.cloth, positions, t0 + 0.05 * hand, **kwargs)
+                    current += planned
+                    record.append(meta)
+                    folds += name == "fold"
+                if any(name in ANCHORED for name, _ in step):
+                    current.append(anchor(self.cloth, positions, current))
+                grasps += current
+                end = max(g.end for g in current)
+                while self.data.time < end or (self.data.time < end + cfg.step_pause_max_s
+                                               and self._max_speed() > cfg.step_pause_speed_m_s):
+                    if self.data.time > t_budget:
+                        return self._result(False, "not_settled", record, {}, folds)
+                    self._apply_forces(self.data.time, [], current)
+                    self._step()
+                clock = self._charge([name for name, _ in step], clock)
+            self.data.xfrc_applied[:] = 0
+            self._relax()
+            self._still, self._snapshot = 0, None
+            while not self._settled():
+                if self.data.time > t_budget:
+                    return self._result(False, "not_settled", record, {}, folds)
+                self._step()
+            self._charge(["settle"], clock)
+        except _Unstable as err:
+            return self._result(False, err.reason, record, {}, folds)
+        reason = self._final_check()
+        return self._result(reason is None, reason, record, {}, folds)
+
     def settle_clutter(self) -> str | None:
         """Step after clutter was placed until everything rests; returns a rejection reason or None."""
         self._still, self._snapshot = 0, None
@@ -151,7 +252,7 @@ class CrumpleSimulation:
                 g.origin = [pos[patch].copy() for patch in g.patches]
             k = g.stiffness_scale
             kp, kd = self.mass * (wn * k) ** 2, 2.0 * 0.8 * self.mass * wn * k
-            cap = self.cfg.grasp_force_cap_weights * self.weight / len(g.patches)
+            cap = self.cfg.grasp_force_cap_weights * g.force_scale * self.weight / len(g.patches)
             for hand, patch in enumerate(g.patches):
                 force = (kp * (g.targets(t, hand) - pos[patch]) - kd * vel[patch]) / len(patch)
                 total = np.linalg.norm(force.sum(0))
@@ -213,7 +314,9 @@ class CrumpleSimulation:
         return self._still >= 2
 
     def _outside_table(self, pos: np.ndarray) -> bool:
-        return bool((np.abs(pos[:, :2]) > self._half[None]).any())
+        """Any point (N, 3) beyond the table edge; the table may be offset (SceneSpec.table_centre_xy)."""
+        centre = np.asarray(self.scene.spec.table_centre_xy)
+        return bool((np.abs(pos[:, :2] - centre) > self._half[None]).any())
 
     def _final_check(self) -> str | None:
         pos = self.cloth.positions(self.data)
@@ -227,7 +330,7 @@ class CrumpleSimulation:
             return "penetration"
         clutter = self.scene.clutter_positions()
         active = self.model.body_gravcomp[self.scene.clutter_bodies] == 0 if len(clutter) else []
-        if len(clutter) and np.any(active) and (np.abs(clutter[active, :2]) > self._half[None]).any():
+        if len(clutter) and np.any(active) and self._outside_table(clutter[active]):
             return "off_table"
         return None
 

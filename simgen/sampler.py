@@ -16,11 +16,20 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from simgen.camera import CameraPose, Intrinsics, sample_pose
+from simgen.camera import (
+    CameraPose,
+    Intrinsics,
+    check_camera_config,
+    draw_intrinsics,
+    draw_pose,
+    visible_ground_radius,
+)
 from simgen.cloth import CLOTH_MODELS, TowelParams
 from simgen.clutter import draw_clutter, place_clutter
 from simgen.colour import kelvin_to_rgb
+from simgen.configuration import ConfigurationState, classify_state
 from simgen.config import (
+    LIGHT_STYLES,
     CameraConfig,
     ConfigError,
     CrumpleConfig,
@@ -35,16 +44,24 @@ from simgen.config import (
 )
 from simgen.crumple import CRUMPLE_MODES
 from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_depth
-from simgen.labels import CornerLabel, label_corners, visible_points
+from simgen.labels import CornerLabel, label_corners, visible_points, with_supports
 from simgen.outcome import SampleOutcome
-from simgen.physics import CrumpleSimulation
+from simgen.physics import CrumpleSimulation, SimulationResult
+from simgen.recipes import plan_recipe
 from simgen.render import OffscreenRenderer
+from simgen.room import draw_room, place_items, plain_table_meta
 from simgen.scene import CLUTTER_KINDS, TOWEL_INSTANCE, LightParams, Scene, SceneSpec, build_scene
 from simgen.textures import SPLITS, TABLE_FAMILIES, TOWEL_FAMILIES, TextureSource
 from simgen.towel_tag import draw_towel_tag
 from simgen.version import GENERATOR_VERSION
+from dataset_contract.configurations import check_class_weights
 
-_STREAMS = ("towel", "textures", "clutter", "lights", "crumple", "camera", "effects", "placement")
+# appended streams leave the earlier ones unchanged (SeedSequence.spawn child i depends only on i)
+#: The ground seen in the image reaches this fraction of a fitted shadow map's half-width: MuJoCo's
+#: directional shadow maps show acne fields and stray shadows near their edge (docs/simgen.md).
+_SHADOW_MAP_FIT = 0.7
+
+_STREAMS = ("towel", "textures", "clutter", "lights", "crumple", "camera", "effects", "placement", "room")
 
 
 class TowelSampler:
@@ -66,8 +83,11 @@ class TowelSampler:
         self.render = parse_section(RenderConfig, render, "render")
         self.yaw_range_deg = tuple(float(v) for v in yaw_range_deg)
         self._validate()
-        self.intrinsics = Intrinsics.create(self.camera.width, self.camera.height, self.camera.fx, self.camera.fy,
-                                            self.camera.cx, self.camera.cy)
+        try:
+            self._class_weights = check_class_weights(self.crumple.target_classes, "crumple.target_classes")
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+        check_camera_config(self.camera)
         t = self.textures
         self.texture_source = TextureSource.from_config(t)
         self._renderers: dict[tuple[int, int], OffscreenRenderer] = {}
@@ -79,6 +99,7 @@ class TowelSampler:
         check_weights(self.textures.table_families, TABLE_FAMILIES, "textures.table_families")
         check_weights(self.crumple.mode_weights, CRUMPLE_MODES, "crumple.mode_weights")
         check_choice(self.render.depth_noise, DEPTH_NOISE_MODELS, "render.depth_noise")
+        check_weights(self.lights.style_weights, LIGHT_STYLES, "lights.style_weights")
         check_choice(self.crumple.physics.solver, ("CG", "Newton"), "crumple.physics.solver")
         for kind in self.scene.clutter.kinds:
             check_choice(kind, CLUTTER_KINDS, "scene.clutter.kinds")
@@ -113,9 +134,19 @@ class TowelSampler:
         weights = np.array([self.crumple.mode_weights[n] for n in mode_names])
         mode = mode_names[streams["crumple"].choice(len(mode_names), p=weights / weights.sum())]
         sim = CrumpleSimulation(scene, self.crumple, self.yaw_range_deg)
-        result = sim.run(streams["crumple"], mode)
+        target = None
+        if mode == "targeted":
+            target = self.target_class(seed, index)
+            result, state, tries = self._run_targeted(sim, streams["crumple"], target)
+        else:
+            result = sim.run(streams["crumple"], mode)
+            state, tries = (self._classify(scene, result.folds) if result.ok else None), []
+        timing.update({f"primitive/{k}": v for k, v in sim.primitive_cpu.items()})
         meta["crumple"] = dict(mode=mode, actions=result.actions, start=result.start_pose, folds=result.folds,
                                steps=result.steps, sim_time_s=result.sim_time_s)
+        if state is not None:
+            meta["configuration"] = dict(state.as_meta(), target=target, retries=max(len(tries) - 1, 0),
+                                         tries=tries)
         meta["tags"] = self._tags(meta, mode)
         if not result.ok:
             lap("simulate")
@@ -130,20 +161,33 @@ class TowelSampler:
             if reason is not None:
                 lap("simulate")
                 return SampleOutcome.rejected(reason, meta, timing)
+            if state is not None:  # objects dropped on the towel may have moved it: label the final state
+                state = self._classify(scene, result.folds)
+                meta["configuration"].update(state.as_meta())
+                meta["tags"]["configuration"] = state.name
+        if scene_spec.room is not None:  # static hard negatives on free table, once everything has settled
+            meta["scene"]["hard_negatives"] = place_items(streams["room"], scene, self.scene.room.hard_negatives)
+            meta["tags"]["hard_negatives"] = str(sum(h["placed"] for h in meta["scene"]["hard_negatives"]))
         lap("simulate")
 
-        pos = scene.cloth.positions(scene.data)
-        c = self.camera
-        pose, draw = sample_pose(streams["camera"], np.r_[pos[:, :2].mean(0), 0.0], c.distance_range_m,
-                                 c.elevation_range_deg, c.azimuth_range_deg, c.target_jitter_m)
+        intr = scene_spec.intrinsics
+        pose, draw = draw_pose(streams["camera"], scene.cloth.positions(scene.data), intr, self.camera)
         rgb, depth, instance = self.render_view(scene, pose)
-        meta["camera"] = dict(intrinsics=self.intrinsics.as_meta(), pose=pose.as_meta(), draw=draw)
+        meta["camera"]["pose"] = pose.as_meta()
+        meta["camera"]["draw"].update(draw)
+        meta["render"] = dict(zero_depth_fraction=float(np.mean(depth <= 0)),
+                              shadow_clip=float(scene.model.vis.map.shadowclip),
+                              shadow_scale=float(scene.model.vis.map.shadowscale),
+                              shadow_size=int(scene.model.vis.quality.shadowsize))
+        meta["tags"].update(self._camera_tags(meta["camera"]["draw"]))
         lap("render")
         towel_mask = instance == TOWEL_INSTANCE
-        if int(towel_mask.sum()) < self.render.min_towel_pixels:
+        if int(towel_mask.sum()) < self.render.min_towel_pixels * intr.width * intr.height / 512 ** 2:
             return SampleOutcome.rejected("no_towel_in_view", meta, timing)
 
         labels = self.label(scene, pose, depth, instance)
+        if state is not None:
+            labels = with_supports(labels, state.supports)
         points = visible_points(labels)
         meta["corners"] = [lb.as_meta() for lb in labels]
         meta["num_visible_corners"] = int(len(points))
@@ -170,8 +214,9 @@ class TowelSampler:
         self.close()
 
     # ------------------------------------------------------------------ pieces
-    def renderer(self) -> OffscreenRenderer:
-        key = (self.intrinsics.width, self.intrinsics.height)
+    def renderer(self, intrinsics: Intrinsics) -> OffscreenRenderer:
+        """The renderer (one GL context) for this image size, made on first use."""
+        key = (intrinsics.width, intrinsics.height)
         if key not in self._renderers:
             self._renderers[key] = OffscreenRenderer(*key)
         return self._renderers[key]
@@ -189,14 +234,81 @@ class TowelSampler:
     def render_view(self, scene: Scene, pose: CameraPose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Clean RGB (H, W, 3) uint8, depth (H, W) float32 metres, instance ids (H, W) uint8 from ``pose``."""
         scene.set_camera(pose)
-        scene.set_lights(scene.cloth.positions(scene.data)[:, :2].mean(0))
+        centre = scene.cloth.positions(scene.data)[:, :2].mean(0)
+        scene.set_lights(centre)
+        self._fit_shadow_maps(scene, pose, centre)
         mujoco.mj_forward(scene.model, scene.data)
-        return self.renderer().render(scene)
+        return self.renderer(scene.spec.intrinsics).render(scene)
+
+    def _fit_shadow_maps(self, scene: Scene, pose: CameraPose, centre_xy: np.ndarray) -> None:
+        """Size the shadow maps to this view (render.shadow_clip / shadow_scale None = fitted).
+
+        MuJoCo's shadow maps show acne fields and stray shadows near their edge, and a map
+        much larger than the view wastes its texels (staircase edges). So each map is made
+        just large enough that the ground seen in the image, out to ``radius`` from the
+        towel, reaches ``_SHADOW_MAP_FIT`` of its half-width: for directional lights the
+        orthographic half-width (map/shadowclip), for spot lights the frustum's half-angle
+        (map/shadowscale x cutoff; one scale for all spots, the largest any needs). A map
+        wider than 1 m gets proportionally more texels (``shadow_size`` per metre of
+        half-width), so a view that sees far does not coarsen the shadows next to the towel.
+        """
+        r = self.render
+        lo, hi = r.shadow_clip_range
+        radius = visible_ground_radius(scene.spec.intrinsics, pose, centre_xy, hi * _SHADOW_MAP_FIT)
+        reach = radius / _SHADOW_MAP_FIT
+        if r.shadow_clip is None:
+            clip = float(np.clip(reach, lo, hi))
+            scene.model.vis.map.shadowclip = clip
+            scene.model.vis.quality.shadowsize = int(round(r.shadow_size * max(1.0, clip)))
+        spots = [i for i, light in enumerate(scene.spec.lights) if light.kind == "spot"]
+        if r.shadow_scale is None and spots:
+            scales = []
+            for i in spots:
+                along = float(np.linalg.norm(scene.model.light_pos[i] - np.r_[centre_xy, 0.0]))
+                scales.append(np.degrees(np.arctan2(reach, along)) / scene.spec.lights[i].cutoff_deg)
+            scene.model.vis.map.shadowscale = float(np.clip(max(scales), *r.shadow_scale_range))
 
     def label(self, scene: Scene, pose: CameraPose, depth: np.ndarray, instance: np.ndarray) -> list[CornerLabel]:
         """Corner labels of the scene's current state seen from ``pose`` (clean depth and instances)."""
-        return label_corners(scene, self.intrinsics, pose, depth, instance, self.render.visibility_depth_tolerance_m,
-                             self.render.visibility_pixel_radius)
+        return label_corners(scene, scene.spec.intrinsics, pose, depth, instance,
+                             self.render.visibility_depth_tolerance_m, self.render.visibility_pixel_radius)
+
+    def target_class(self, seed: int, index: int) -> str:
+        """The configuration class sample ``index`` aims at; the same for every attempt of the index,
+        so physics rejections cannot tilt the class distribution."""
+        names = sorted(self._class_weights)
+        weights = np.array([self._class_weights[n] for n in names])
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), 2**32 - 1, 7]))
+        return names[rng.choice(len(names), p=weights / weights.sum())]
+
+    def _classify(self, scene: Scene, folds: int) -> ConfigurationState:
+        cloth = scene.cloth
+        return classify_state(cloth.positions(scene.data), cloth.grid, [c for c, _, _ in cloth.corner_vertices()],
+                              cloth.params.size_m, folds)
+
+    def _run_targeted(self, sim: CrumpleSimulation, rng: np.random.Generator, target: str
+                      ) -> tuple[SimulationResult, ConfigurationState | None, list[dict]]:
+        """Lay the towel down, then run recipes aimed at ``target`` until the settled state is in that
+        class (each retry re-plans from the laid-down state); the last try is kept whatever its class."""
+        result = sim.lay_down(rng)
+        if not result.ok:
+            return result, None, []
+        start_meta, landed = result.start_pose, sim.snapshot()
+        tries: list[dict] = []
+        state = None
+        for attempt in range(self.crumple.max_class_retries + 1):
+            if attempt:
+                sim.restore(landed)
+            steps = plan_recipe(rng, target, self.crumple.wrinkle_probability)
+            result = sim.execute(rng, steps)
+            result.start_pose = start_meta
+            if not result.ok:
+                return result, None, tries
+            state = self._classify(sim.scene, result.folds)
+            tries.append(dict(reached=state.name, primitives=[m["primitive"] for m in result.actions]))
+            if state.name == target:
+                break
+        return result, state, tries
 
     def _draw_scene(self, streams: dict[str, np.random.Generator]) -> tuple[SceneSpec, dict]:
         tc, rng = self.towel, streams["towel"]
@@ -219,7 +331,10 @@ class TowelSampler:
         tag = draw_towel_tag(trng, self.textures.tag_probability)
         clutter = draw_clutter(streams["clutter"], self.scene.clutter, self.texture_source)
         lights, light_meta = self._draw_lights(streams["lights"])
+        # the camera stream: intrinsics here (the model's image size and fovy), the pose after settling
+        intrinsics, camera_model = draw_intrinsics(streams["camera"], self.camera)
         sc = self.scene
+        room = draw_room(streams["room"], sc.room, towel.size_m, self.texture_source) if sc.room.enabled else None
         physics = self.crumple.physics
         if tc.timestep_s is not None:
             physics = dataclasses.replace(physics, timestep_s=tc.timestep_s)
@@ -227,43 +342,112 @@ class TowelSampler:
             physics = dataclasses.replace(physics, contact_solref=tc.contact_solref)
         spec = SceneSpec(
             towel=towel, towel_texture=towel_tex, table_texture=table_tex, table_texture_repeat_m=repeat,
-            table_half_size_m=sc.table_half_size_m, table_thickness_m=sc.table_thickness_m,
+            table_half_size_m=room.table_half_size_m if room else sc.table_half_size_m,
+            table_thickness_m=room.table_thickness_m if room else sc.table_thickness_m,
+            table_centre_xy=room.table_centre_xy if room else (0.0, 0.0), room=room,
             table_friction=float(streams["towel"].uniform(*sc.table_friction_range)), clutter=clutter,
             lights=lights, ambient=light_meta["ambient"], headlight=light_meta["headlight"],
-            intrinsics=self.intrinsics, physics=physics,
+            intrinsics=intrinsics, physics=physics,
             shadow_size=self.render.shadow_size, multisamples=self.render.multisamples,
-            towel_tag=tag, shadow_clip=self.render.shadow_clip)
+            towel_tag=tag, shadow_clip=self.render.shadow_clip or self.render.shadow_clip_range[1],
+            shadow_scale=self.render.shadow_scale or self.render.shadow_scale_range[1])
         draws = dict(towel=towel.as_meta(), textures=dict(split=self.textures.split, towel=towel_family,
                                                           table=table_family, table_repeat_m=repeat,
                                                           towel_details=towel_details,
                                                           towel_tag=tag.as_meta() if tag else None),
-                     lights=light_meta, clutter=[o.as_meta() for o in clutter])
+                     lights=light_meta, clutter=[o.as_meta() for o in clutter],
+                     camera=dict(intrinsics=intrinsics.as_meta(), draw=camera_model),
+                     scene=room.meta if room else plain_table_meta(sc.table_half_size_m, sc.table_thickness_m))
         return spec, draws
 
     def _draw_lights(self, rng: np.random.Generator) -> tuple[list[LightParams], dict]:
+        """The lighting style, then its lights (``lights.style_weights``; see LightsConfig)."""
         c = self.lights
+        names = sorted(n for n, w in c.style_weights.items() if w > 0)
+        if len(names) == 1:  # nothing drawn: a single style keeps the stream as it was before styles
+            style = names[0]
+        else:
+            weights = np.array([c.style_weights[n] for n in names])
+            style = names[int(rng.choice(len(names), p=weights / weights.sum()))]
+        lights, ambient, headlight = {"sun": self._sun_lights, "soft": self._soft_lights,
+                                      "lamps": self._lamp_lights}[style](rng)
+        meta = dict(style=style, ambient=ambient, headlight=headlight, lights=[lt.as_meta() for lt in lights])
+        return lights, meta
+
+    def _light(self, kind: str, kelvin: float, diffuse: float, zenith_deg: float, azimuth_rad: float,
+               cutoff_deg: float, castshadow: bool) -> LightParams:
+        """A light ``height_m`` above the table, aimed at the towel centre from ``zenith``/``azimuth``."""
+        zen = np.radians(zenith_deg)
+        direction = -np.array([np.sin(zen) * np.cos(azimuth_rad), np.sin(zen) * np.sin(azimuth_rad), np.cos(zen)])
+        offset = -direction[:2] / -direction[2] * self.lights.height_m
+        return LightParams(kind=kind, kelvin=float(kelvin), colour=tuple(kelvin_to_rgb(kelvin).tolist()),
+                           diffuse=float(diffuse), direction=tuple(direction.tolist()),
+                           offset_xy=(float(offset[0]), float(offset[1])), height_m=self.lights.height_m,
+                           cutoff_deg=float(cutoff_deg), castshadow=bool(castshadow and self.lights.shadows))
+
+    def _lamp_lights(self, rng: np.random.Generator) -> tuple[list[LightParams], float, float]:
+        """1-3 directional or spot lamps of random colour (the draw order of the original lights)."""
+        c = self.lights.lamps
         lights = []
         for i in range(rng.integers(c.count_range[0], c.count_range[1] + 1)):
             kind = "spot" if rng.random() < c.spot_probability else "directional"
             kelvin = float(rng.uniform(*c.kelvin_range))
-            zen, az = np.radians(rng.uniform(0, c.zenith_max_deg)), rng.uniform(0, 2 * np.pi)
-            direction = -np.array([np.sin(zen) * np.cos(az), np.sin(zen) * np.sin(az), np.cos(zen)])
-            offset = -direction[:2] / -direction[2] * c.height_m
+            zenith, azimuth = rng.uniform(0, c.zenith_max_deg), rng.uniform(0, 2 * np.pi)
             diffuse = float(rng.uniform(*c.diffuse_range)) * (1.0 if i == 0 else rng.uniform(0.3, 0.6))
-            lights.append(LightParams(kind=kind, kelvin=kelvin, colour=tuple(kelvin_to_rgb(kelvin).tolist()),
-                                      diffuse=diffuse, direction=tuple(direction.tolist()),
-                                      offset_xy=(float(offset[0]), float(offset[1])), height_m=c.height_m,
-                                      cutoff_deg=float(rng.uniform(*c.spot_cutoff_range_deg)),
-                                      castshadow=c.shadows))
-        meta = dict(ambient=float(rng.uniform(*c.ambient_range)), headlight=float(rng.uniform(*c.headlight_range)),
-                    lights=[lt.as_meta() for lt in lights])
-        return lights, meta
+            lights.append(self._light(kind, kelvin, diffuse, zenith, azimuth, rng.uniform(*c.spot_cutoff_range_deg),
+                                      True))
+        return lights, float(rng.uniform(*c.ambient_range)), float(rng.uniform(*c.headlight_range))
+
+    def _sun_lights(self, rng: np.random.Generator) -> tuple[list[LightParams], float, float]:
+        """One strong directional sun with shadows, and a weak shadowless sky fill from overhead."""
+        c = self.lights.sun
+        sun = self._light("directional", rng.uniform(*c.kelvin_range), rng.uniform(*c.diffuse_range),
+                          rng.uniform(*c.zenith_range_deg), rng.uniform(0, 2 * np.pi), 45.0, True)
+        lights = [sun]
+        sky = float(rng.uniform(*c.sky_range))
+        if sky > 0:
+            lights.append(self._light("directional", c.sky_kelvin, sky, 0.0, 0.0, 45.0, False))
+        return lights, _scene_ambient(rng.uniform(*c.ambient_range), lights), float(rng.uniform(*c.headlight_range))
+
+    def _soft_lights(self, rng: np.random.Generator) -> tuple[list[LightParams], float, float]:
+        """Several weaker directional lights from near the zenith; the strongest few cast shadows."""
+        c = self.lights.soft
+        count = int(rng.integers(c.count_range[0], c.count_range[1] + 1))
+        shares = rng.dirichlet(np.full(count, 4.0)) * rng.uniform(*c.diffuse_total_range)
+        kelvin = float(rng.uniform(*c.kelvin_range))  # one kind of fitting per room
+        shadowed = set(np.argsort(-shares)[:c.shadow_count].tolist())
+        lights = [self._light("directional", kelvin * rng.uniform(0.97, 1.03), share,
+                              rng.uniform(0, c.zenith_max_deg), rng.uniform(0, 2 * np.pi), 45.0, i in shadowed)
+                  for i, share in enumerate(shares)]
+        return lights, _scene_ambient(rng.uniform(*c.ambient_range), lights), float(rng.uniform(*c.headlight_range))
+
+    def _camera_tags(self, draw: dict) -> dict[str, str]:
+        """Manifest tags of the camera draw: aspect ratio and how large the towel is in the frame."""
+        fraction = draw.get("towel_width_fraction", 0.0)
+        scale = "small" if fraction < 0.2 else "medium" if fraction < 0.4 else "large"
+        return dict(camera_aspect=draw["aspect"], towel_scale=scale)
 
     def _tags(self, meta: dict, mode: str) -> dict[str, str]:
         tex = meta["textures"]
         clutter = "yes" if meta["clutter"] else "no"
         lights = meta["lights"]["lights"]
         lighting = f"{len(lights)}x" + "+".join(sorted({lt['kind'] for lt in lights}))
-        return dict(cloth=tex["towel"], background=tex["table"], configuration=mode, clutter=clutter,
+        configuration = meta.get("configuration", {}).get("class", "unknown")
+        tags = dict(cloth=tex["towel"], background=tex["table"], configuration=configuration, clutter=clutter,
                     lighting=lighting, cloth_model=self.towel.model, towel_texture=tex["towel"],
-                    table_texture=tex["table"], crumple_mode=mode, texture_split=tex["split"])
+                    table_texture=tex["table"], crumple_mode=mode, texture_split=tex["split"],
+                    light_style=meta["lights"]["style"])
+        # hard_negatives: the drawn count here; generate() replaces it with the placed count
+        scene = meta["scene"]
+        tags.update(room="yes" if scene["room"] else "no", hard_negatives=str(len(scene["hard_negatives"])))
+        return tags
+
+
+def _scene_ambient(total: float, lights: list[LightParams]) -> float:
+    """The scene's ambient level that gives ``total`` ambient light in all.
+
+    simgen.scene gives the headlight this ambient and every light 0.3 of it, so a style with
+    five lights would otherwise get 2.5x the ambient it drew; the sun and soft styles state
+    the total (the lamps keep the original per-scene value, so ``lights=lamps`` is unchanged).
+    """
+    return float(total) / (1.0 + 0.3 * len(lights))

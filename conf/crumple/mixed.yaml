@@ -1,5 +1,6 @@
-# The simulated sequence: drop from 70 cm with tilt, in-air forces, grasp actions, folds, settling.
-mode_weights: {drop: 0.2, hang_drop: 0.2, crumple: 0.3, fold: 0.3}
+# simgen v1's sequence: drop from 70 cm with tilt, in-air forces, grasp actions, folds, settling.
+# Every mode is listed (Hydra merges mappings, so an option that sets one weight must zero the rest).
+mode_weights: {flat: 0.0, drop: 0.2, hang_drop: 0.2, crumple: 0.3, fold: 0.3, targeted: 0.0}
 drop_height_m: 0.70
 drop_xy_jitter_m: 0.05
 tilt_max_deg: 60.0
@@ -10,6 +11,15 @@ action_kinds: [drag, lift, push, tuck]   # tuck: a corner folded under
 fold_count_range: [1, 2]
 fold_fraction_range: [0.35, 0.75]      # fold line; > 0.5 lays the flap over the far corners
 hang_time_range_s: [0.6, 1.2]
+# targeted mode: aim each sample at a ViCoS configuration class (dataset_contract.configurations)
+target_classes: {4_table: 1.0, 2_cloth_2_table: 1.0, 2_cloth_1_table: 1.0, 2_table: 1.0, 1_table_1_cloth: 1.0,
+                 3_cloth_1_table: 1.0, 1_cloth_1_table_crumpled: 1.0, 2_cloth: 1.0, fold_1x: 1.0, fold_2x: 1.0}
+max_class_retries: 3               # re-plans from the laid-down towel when the settled class misses the target
+wrinkle_probability: 0.5           # chance of a push or twist step in a recipe
+lay_height_range_m: [0.02, 0.08]   # recipes start from a towel spread out by hand
+lay_tilt_max_deg: 6.0
+step_pause_max_s: 0.3              # after a step's grasps, wait up to this long ...
+step_pause_speed_m_s: 0.15         # ... for the towel to slow below this speed
 grasp_frequency_rad_s: 12.0
 grasp_force_cap_weights: 4.0
 physics:

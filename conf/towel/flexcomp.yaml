@@ -4,11 +4,11 @@ model: flexcomp
 side_range_m: [0.24, 0.45]        # each side; the paper's range
 grid_spacing_m: 0.03              # a vertex every 3 cm, as the paper's ellipsoid grid
 areal_density_range_kg_m2: [0.15, 0.50]
-young_range_pa: [4.0e7, 1.6e8]    # log-uniform
+young_range_pa: [1.0e7, 4.0e7]    # log-uniform; bending stiffness 1.1e-5 to 4.5e-5 N m: soft enough that a laid-over corner stays
 thickness_m: 2.3e-4
 poisson: 0.3
 damping: 0.01
-yield_range: [0.0008, 0.003]      # bending plasticity: folds and tucks stay
+yield_range: [0.0002, 0.001]      # bending yield strain: creases set instead of springing back (lower = softer set)
 friction_range: [0.5, 1.0]
 radius_m: 0.003
 selfcollide: auto

@@ -26,8 +26,10 @@ def flat_sampler(**overrides) -> TowelSampler:
     args = dict(
         towel={"side_range_m": [SIDE, SIDE]},
         scene={"clutter": {"probability": 0.0}},
+        textures={"tag_probability": 0.0},   # a hanging loop would stick out of the towel's outline
         crumple={"mode_weights": {"flat": 1.0}, "drop_xy_jitter_m": 0.0},
-        camera={"elevation_range_deg": [90.0, 90.0], "azimuth_range_deg": [0.0, 0.0],
+        camera={"width": 512, "height": 512, "fx": F, "towel_width_fraction_range": None, "roll_range_deg": [0, 0],
+                "elevation_range_deg": [90.0, 90.0], "azimuth_range_deg": [0.0, 0.0],
                 "distance_range_m": [HEIGHT, HEIGHT], "target_jitter_m": 0.0},
         yaw_range_deg=(0.0, 0.0),
     )

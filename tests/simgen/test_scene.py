@@ -35,7 +35,8 @@ def test_scene_with_every_clutter_kind_compiles_and_maps_instances():
 
 
 def test_ellipsoid_grid_cloth_builds_with_named_corners():
-    sampler = TowelSampler(towel={"model": "ellipsoid_grid", "side_range_m": [0.24, 0.24]})
+    sampler = TowelSampler(towel={"model": "ellipsoid_grid", "side_range_m": [0.24, 0.24]},
+                           textures={"tag_probability": 0.0})   # a corner tag would add towel geoms
     scene = build_scene(sampler.scene_spec(seed=0, index=0))
     nx, ny = scene.cloth.grid
     assert (nx, ny) == (9, 9) and len(scene.cloth.bodies) == 81
