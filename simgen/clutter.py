@@ -42,6 +42,7 @@ def place_clutter(rng: np.random.Generator, scene: Scene, on_corner_fraction: fl
     pos = scene.cloth.positions(scene.data)
     centre = pos[:, :2].mean(0)
     half = np.asarray(scene.spec.table_half_size_m) - 0.08
+    table_centre = np.asarray(scene.spec.table_centre_xy)  # the table may be offset from the towel's drop point
     placed: list[tuple[np.ndarray, float]] = []
     report = []
     corners = [c for c, _, _ in scene.cloth.corner_vertices()]
@@ -59,7 +60,8 @@ def place_clutter(rng: np.random.Generator, scene: Scene, on_corner_fraction: fl
                 xy = centre + dist * np.array([np.cos(ang), np.sin(ang)])
                 if np.min(np.linalg.norm(pos[:, :2] - xy, axis=1)) < r + 0.015:
                     continue
-            if (np.abs(xy) > half).any() or any(np.linalg.norm(xy - q) < r + rq + 0.01 for q, rq in placed):
+            if (np.abs(xy - table_centre) > half).any() or \
+                    any(np.linalg.norm(xy - q) < r + rq + 0.01 for q, rq in placed):
                 continue
             spot = xy
             break

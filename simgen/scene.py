@@ -6,7 +6,11 @@ expensive GL context is reused by the renderer. Things that depend on where the 
 comes to rest (camera and light poses, clutter placement) are state or model fields that
 are written after the simulation, not rebuilt.
 
-Instance ids (instance mask): 0 background/table, 1 towel, 2 + k clutter object k.
+Instance ids (instance mask): 0 background/table/room, 1 towel, 2 + k clutter object k,
+100 + j table-top item j (hard negatives, simgen.room).
+
+With ``SceneSpec.room`` set the table is finite and offset (``table_centre_xy``) inside a
+furnished room (simgen.room); without it, the plain 1.5 m table at the origin.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from simgen.camera import CameraPose, Intrinsics
 from simgen.cloth import TOWEL_NAME, ClothHandle, TowelParams, add_ellipsoid_grid, flexcomp_xml
 from simgen.config import PhysicsConfig
 from simgen.meshes import MESH_KINDS, make_mesh
+from simgen.room import FIRST_ITEM_INSTANCE, PARK_Z, RoomSpec, add_room, segments_hit_boxes, world_boxes, yaw_quat
 from simgen.towel_tag import TowelTag, add_towel_tag
 
 PRIMITIVE_KINDS = ("box", "sphere", "cylinder", "capsule", "ellipsoid")
@@ -99,7 +104,12 @@ class SceneSpec:
     shadow_size: int
     multisamples: int
     shadow_clip: float
+    # the table top's centre (world xy, metres); the towel drops near the origin, so an offset
+    # table puts it anywhere on the table
+    table_centre_xy: tuple[float, float] = (0.0, 0.0)
+    room: RoomSpec | None = None                  # None: the plain table, nothing around it
     towel_tag: TowelTag | None = None             # a loop or label at one towel corner (simgen.towel_tag)
+    shadow_scale: float = 0.6                     # MuJoCo's map/shadowscale (spot shadow frustum / cutoff)
 
 
 class Scene:
@@ -125,7 +135,19 @@ class Scene:
                 inst[g] = TOWEL_INSTANCE
             else:
                 inst[g] = body_to_inst.get(b, 0)
+        self.item_bodies = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, p.name)
+                                     for p in (spec.room.items if spec.room else [])], dtype=int)
+        for j, b in enumerate(self.item_bodies):
+            inst[model.geom_bodyid == b] = FIRST_ITEM_INSTANCE + j
         self.geom_instance = inst
+        # static room pieces that may be moved out of a view they block: (piece, body, home pose)
+        self._movable: list[tuple] = []
+        if spec.room is not None:
+            for p in spec.room.furniture:
+                b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, p.name)
+                self._movable.append((p, b, np.asarray(p.pos, dtype=np.float64), p.yaw))
+        self._item_pose: dict[int, tuple[np.ndarray, float]] = {}
+        self.hidden_from_view: list[str] = []
         self.reset_clutter()
 
     # ------------------------------------------------------------------ state writers
@@ -151,11 +173,19 @@ class Scene:
     def clutter_speeds(self) -> np.ndarray:
         return np.array([np.abs(self.data.qvel[d:d + 6]).max() for d in self.clutter_dof])
 
+    def place_item(self, j: int, xy: np.ndarray, yaw: float) -> None:
+        """Put table-top item j (static) on the table top at ``xy`` turned by ``yaw`` (radians)."""
+        b = self.item_bodies[j]
+        self.model.body_pos[b] = [xy[0], xy[1], 0.0]
+        self.model.body_quat[b] = yaw_quat(yaw)
+        self._item_pose[j] = (np.array([xy[0], xy[1], 0.0]), float(yaw))
+
     def set_camera(self, pose: CameraPose) -> None:
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, pose.mujoco_matrix().flatten())
         self.model.cam_pos[self.camera_id] = pose.t
         self.model.cam_quat[self.camera_id] = quat
+        self.clear_view()
 
     def set_lights(self, centre_xy: np.ndarray) -> None:
         """Place the lights relative to where the towel came to rest."""
@@ -163,6 +193,56 @@ class Scene:
             self.model.light_pos[i] = [centre_xy[0] + light.offset_xy[0], centre_xy[1] + light.offset_xy[1],
                                        light.height_m]
             self.model.light_dir[i] = light.direction
+        self.clear_view()
+
+    def clear_view(self) -> None:
+        """Move room pieces out of the way of the current camera and lights (room scenes only).
+
+        A furniture piece goes (for this view) when it holds the camera or a light, or stands
+        between the camera and a towel corner or centre, or between a light and the towel
+        centre; a placed table-top item when it holds the camera or hides the towel centre.
+        So the towel is framed as a photographer would frame it, no corner is hidden by
+        background (whose instance id 0 the labels could not name), and the lighting
+        reaches the towel. Names of the moved pieces are in ``hidden_from_view``. Pure
+        function of the state and poses, so rendering stays deterministic.
+        """
+        if self.spec.room is None:
+            return
+        cam = np.asarray(self.model.cam_pos[self.camera_id], dtype=np.float64)
+        pos = self.cloth.positions(self.data)
+        centre = pos.mean(0)
+        towel_points = np.vstack([pos[[c for c, _, _ in self.cloth.corner_vertices()]], centre])
+        lights = np.asarray(self.model.light_pos, dtype=np.float64).reshape(-1, 3)
+        self.hidden_from_view = []
+        for piece, body, home, yaw in self._movable:
+            c, h = world_boxes(piece, home, yaw)
+            whole = _union(c, h)  # "holds": inside the piece's overall box, e.g. between a shelf's boards
+            blocked = _holds(*whole, cam, 0.15) or any(_holds(*whole, p, 0.05) for p in lights) or \
+                segments_hit_boxes(np.repeat(cam[None], len(towel_points), 0), towel_points, c, h).any() or \
+                (len(lights) and segments_hit_boxes(lights, np.repeat(centre[None], len(lights), 0), c, h).any())
+            self._show(body, home, yaw, not blocked, piece.name)
+        for j, (home, yaw) in self._item_pose.items():
+            piece, body = self.spec.room.items[j], self.item_bodies[j]
+            c, h = world_boxes(piece, home, yaw)
+            blocked = _holds(*_union(c, h), cam, 0.1) or segments_hit_boxes(cam[None], centre[None], c, h).any()
+            self._show(body, home, yaw, not blocked, piece.name)
+
+    def _show(self, body: int, home: np.ndarray, yaw: float, visible: bool, name: str) -> None:
+        self.model.body_pos[body] = home if visible else [home[0], home[1], PARK_Z]
+        self.model.body_quat[body] = yaw_quat(yaw)
+        if not visible:
+            self.hidden_from_view.append(name)
+
+
+def _union(centres: np.ndarray, halves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The axis-aligned box (centre (3,), half extents (3,)) around boxes (P, 3)."""
+    lo, hi = (centres - halves).min(0), (centres + halves).max(0)
+    return (lo + hi) / 2, (hi - lo) / 2
+
+
+def _holds(centre: np.ndarray, half: np.ndarray, point: np.ndarray, margin: float) -> bool:
+    """Whether ``point`` (3,) lies in the box grown by ``margin`` metres."""
+    return bool((np.abs(point - centre) <= half + margin).all())
 
 
 def _material(spec: mujoco.MjSpec, name: str, image: np.ndarray, **kwargs) -> None:
@@ -181,14 +261,14 @@ _BASE_XML = """
   <statistic extent="1" center="0 0 0.2"/>
   <visual>
     <global offwidth="{w}" offheight="{h}" fovy="{fovy}"/>
-    <quality shadowsize="{shadow}" offsamples="{msaa}"/>
-    <map znear="0.02" zfar="10" shadowclip="{shadowclip}"/>
+    <quality shadowsize="{shadow}" offsamples="{msaa}"{quality}/>
+    <map znear="0.02" zfar="10" shadowclip="{shadowclip}" shadowscale="{shadowscale}"/>
     <headlight diffuse="{head} {head} {head}" ambient="{amb} {amb} {amb}" specular="0 0 0"/>
   </visual>
   <worldbody>
-    <geom name="table" type="plane" size="{tx} {ty} 0.05" material="table" friction="{tfric} 0.005 0.0001"/>
-    <geom name="table_body" type="box" size="{tx} {ty} {tz}" pos="0 0 {tzpos}" rgba="0.3 0.25 0.2 1"
-          contype="0" conaffinity="0"/>
+    <geom name="table" type="plane" size="{tx} {ty} 0.05" pos="{tcx} {tcy} 0" material="table"
+          friction="{tfric} 0.005 0.0001"/>
+    {table_body}
     <camera name="{cam}" pos="0 0 1" fovy="{fovy}"/>
     {towel}
   </worldbody>
@@ -196,18 +276,34 @@ _BASE_XML = """
 """
 
 
+#: A room has ~100 geoms, each drawn once per pass (shadow maps, lit passes, segmentation).
+#: MuJoCo's 28 slices per cylinder/capsule cost ~1.6 ms a geom here (llvmpipe, 2 lights),
+#: 12 slices ~0.3 ms (a silhouette 3.4 % of the radius off: 1-2 mm on a tape roll, about a
+#: pixel), and 2 quads per box face instead of 4 halve a box (MuJoCo lights per vertex, so
+#: this only coarsens a spot light's pool on a box; the table top is the gridded plane).
+_ROOM_QUALITY = ' numslices="12" numstacks="8" numquads="2"'
+
+
 def build_scene(s: SceneSpec) -> Scene:
     """Compile the scene described by ``s``."""
     p = s.physics
     towel_xml = flexcomp_xml(s.towel, "towel", p.contact_solref, p.contact_solimp) if s.towel.model == "flexcomp" \
         else ""
+    # the table top is a plane: infinite for contact, drawn as the table's size on a 5 cm grid
+    # (MuJoCo lights per vertex, so a spot light's pool needs the grid). Underneath, the plain
+    # table has a box for looks; a room's table (top box with edges, legs) is simgen.room's
+    table_body = "" if s.room is not None else (
+        f'<geom name="table_body" type="box" size="{s.table_half_size_m[0]} {s.table_half_size_m[1]} '
+        f'{s.table_thickness_m / 2}" pos="0 0 {-s.table_thickness_m / 2 - 0.002}" rgba="0.3 0.25 0.2 1" '
+        'contype="0" conaffinity="0"/>')
     xml = _BASE_XML.format(
         dt=p.timestep_s, solver=p.solver, tol=p.tolerance, iters=p.iterations, cone=p.cone, impratio=p.impratio,
         w=s.intrinsics.width, h=s.intrinsics.height, fovy=s.intrinsics.fovy_deg, shadow=s.shadow_size,
-        shadowclip=s.shadow_clip,
+        shadowclip=s.shadow_clip, shadowscale=s.shadow_scale,
         msaa=s.multisamples, head=s.headlight, amb=s.ambient, tx=s.table_half_size_m[0], ty=s.table_half_size_m[1],
-        tz=s.table_thickness_m / 2, tzpos=-s.table_thickness_m / 2 - 0.002, tfric=s.table_friction, cam=CAMERA_NAME,
-        towel=towel_xml)
+        tcx=s.table_centre_xy[0], tcy=s.table_centre_xy[1],
+        quality=_ROOM_QUALITY if s.room is not None else "",
+        table_body=table_body, tfric=s.table_friction, cam=CAMERA_NAME, towel=towel_xml)
     spec = mujoco.MjSpec.from_string(xml)
     _material(spec, "towel", s.towel_texture, specular=0.05, shininess=0.1)
     _material(spec, "table", s.table_texture, specular=0.2, shininess=0.3,
@@ -218,6 +314,8 @@ def build_scene(s: SceneSpec) -> Scene:
         add_towel_tag(spec, s.towel_tag, s.towel)
     for k, obj in enumerate(s.clutter):
         _add_clutter(spec, k, obj, p)
+    if s.room is not None:
+        add_room(spec, s.room)
     for i, light in enumerate(s.lights):
         col = np.asarray(light.colour) * light.diffuse
         spec.worldbody.add_light(
