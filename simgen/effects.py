@@ -1,4 +1,4 @@
-"""Optional sensor effects: camera (noise, blur, exposure, JPEG) and a Kinect-V2-like depth model.
+"""Sensor effects: camera (exposure, white balance, noise, blur, JPEG) and a Kinect-V2-like depth model.
 
 They act on copies of the rendered images only; labels are computed from the clean render.
 """
@@ -12,16 +12,53 @@ from simgen.config import EffectsConfig
 
 DEPTH_NOISE_MODELS = ("none", "kinect_v2")
 
+_GAMMA = 2.2  # sRGB-like display gamma: exposure and white balance act on linear intensity
+
+
+def photometric_gains(rng: np.random.Generator, cfg: EffectsConfig) -> tuple[np.ndarray, dict]:
+    """Per-channel gains (3,) on linear RGB intensity: exposure times white balance, and what was drawn.
+
+    White balance is a log-gain shift along the amber-blue axis (red up, blue down: the
+    error an auto white balance makes when it misjudges the colour temperature) plus a
+    small green-magenta tint; exposure scales all three channels.
+    """
+    gains = np.ones(3)
+    applied: dict = {}
+    if rng.random() < cfg.exposure_probability:
+        exposure = float(rng.uniform(*cfg.exposure_range))
+        gains *= exposure
+        applied["exposure_gain"] = exposure
+    if rng.random() < cfg.white_balance_probability:
+        shift = float(rng.uniform(*cfg.white_balance_shift_range))
+        tint = float(rng.uniform(*cfg.white_balance_tint_range))
+        balance = np.exp([shift, tint, -shift])
+        gains *= balance
+        applied["white_balance_gains"] = balance.tolist()
+    return gains, applied
+
+
+def apply_gains(rgb: np.ndarray, gains: np.ndarray) -> np.ndarray:
+    """uint8 (H, W, 3) with per-channel gains applied to linear intensity, clipped at white.
+
+    One 256-entry table per channel (decode, scale, clip, encode), so the cost is a lookup
+    per pixel rather than two powers of a float image.
+    """
+    levels = (np.arange(256, dtype=np.float64) / 255.0) ** _GAMMA
+    table = np.clip(levels[:, None] * np.asarray(gains, dtype=np.float64)[None, :], 0.0, 1.0) ** (1.0 / _GAMMA)
+    return cv2.LUT(np.ascontiguousarray(rgb), (table * 255.0 + 0.5).astype(np.uint8).reshape(256, 1, 3))
+
 
 def apply_camera_effects(rgb: np.ndarray, rng: np.random.Generator, cfg: EffectsConfig) -> tuple[np.ndarray, dict]:
-    """uint8 (H, W, 3) -> uint8 (H, W, 3) and a dict of what was applied."""
+    """uint8 (H, W, 3) -> uint8 (H, W, 3) and a dict of what was applied.
+
+    Order as in a camera: exposure and white balance (each with its own probability), then,
+    on a ``cfg.probability`` fraction of the samples, blur, noise and JPEG re-encoding.
+    """
+    gains, applied = photometric_gains(rng, cfg)
+    out = apply_gains(rgb, gains) if applied else rgb
     if cfg.probability <= 0 or rng.random() >= cfg.probability:
-        return rgb, {}
-    applied: dict = {}
-    img = rgb.astype(np.float32) / 255.0
-    gain = float(rng.uniform(*cfg.exposure_range))
-    img = np.clip(img ** 2.2 * gain, 0, 1) ** (1 / 2.2)  # exposure acts on linear intensity
-    applied["exposure_gain"] = gain
+        return out, applied
+    img = out.astype(np.float32) / 255.0
     if rng.random() < cfg.blur_probability:
         sigma = float(rng.uniform(*cfg.blur_sigma_range))
         img = cv2.GaussianBlur(img, (0, 0), sigma)

@@ -55,7 +55,9 @@ class OffscreenRenderer:
         self._depth = np.empty((self.height, self.width), dtype=np.float32)
 
     def _bind(self, model: mujoco.MjModel) -> None:
-        if model is self._model:
+        # the shadow map is allocated with the context: a new model, or a new map size for the
+        # same model (simgen.sampler fits it to each view), makes a new context
+        if model is self._model and self._context.shadowSize == model.vis.quality.shadowsize:
             return
         self._gl.make_current()
         if self._context is not None:
@@ -72,6 +74,10 @@ class OffscreenRenderer:
         model = scene.model
         self._bind(model)
         self._gl.make_current()
+        # shadow settings are read from the model at every render, not fixed when the context is
+        # made, so a view-fitted map/shadowclip (simgen.sampler) takes effect for each view
+        self._context.shadowClip = model.vis.map.shadowclip * model.stat.extent
+        self._context.shadowScale = model.vis.map.shadowscale
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         camera.fixedcamid = scene.camera_id

@@ -19,7 +19,8 @@ REPO = Path(__file__).resolve().parents[2]
 N = 6
 #: Tiny and fast (96x96, the towel dropped flat, clutter on), through the same code paths
 #: as the paper-scale config; fx scaled with the width keeps the 45 degree field of view.
-TINY = ["camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88", "textures.resolution=64",
+TINY = ["camera=close_square", "camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88",
+        "textures.resolution=64",
         "render.shadow_size=256", "render.multisamples=0", "crumple=flat", "max_attempts=3", "progress=false",
         "index_every_s=0"]
 

@@ -22,8 +22,10 @@ from simgen.runner import run
 
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 #: Tiny and fast (96x96, the towel dropped flat, clutter on), through the same code paths
-#: as the paper-scale config; fx scaled with the width keeps the 45 degree field of view.
-TINY = ["camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88", "textures.resolution=64",
+#: as the paper-scale config; the close square camera at 96 px (fx scaled with the width keeps its
+#: 45 degree field of view), so the towel fills the frame.
+TINY = ["camera=close_square", "camera.width=96", "camera.height=96", "camera.fx=115.88", "camera.fy=115.88",
+        "textures.resolution=64",
         "render.shadow_size=256", "render.multisamples=0", "crumple=flat", "max_attempts=3", "progress=false"]
 N = 4
 

@@ -49,7 +49,9 @@ def test_config_typo_through_hydra_names_the_key():
 
 def test_every_config_group_option_instantiates():
     groups = {"towel": ["flexcomp", "ellipsoid_grid"], "scene": ["table_clutter", "table_only"],
-              "crumple": ["mixed", "flat", "folded"], "camera": ["default", "kinect_v2"],
+              "crumple": ["mixed", "flat", "folded"],
+              "camera": ["default", "close_square", "kinect_v2", "realsense", "zed2"],
+              "lights": ["random", "sun", "soft", "lamps"],
               "render": ["default", "sensor_noise"], "preset": ["fast", "quality"]}
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         for group, options in groups.items():
@@ -85,12 +87,15 @@ def test_same_seed_gives_the_same_sample_and_complete_metadata():
 
     out = first
     h, w = out.rgb.shape[:2]
-    assert out.rgb.dtype == np.uint8 and out.rgb.shape == (512, 512, 3)
+    assert out.rgb.dtype == np.uint8 and min(h, w) == 512 and out.rgb.shape == (h, w, 3)  # robot camera
     assert out.depth_m.dtype == np.float32 and out.depth_m.shape == (h, w)
     assert out.towel_mask.dtype == bool and out.instance_mask.dtype == np.uint8
     assert np.array_equal(out.towel_mask, out.instance_mask == 1)
-    assert 0.5 < float(np.median(out.depth_m[out.towel_mask])) < 1.0  # ~80 cm away
+    assert 0.3 < float(np.median(out.depth_m[out.towel_mask])) < 1.7  # 0.5-1.6 m away
     meta = out.meta
+    assert meta["camera"]["intrinsics"]["width"] == w and meta["camera"]["intrinsics"]["height"] == h
+    assert {"aspect", "hfov_deg", "distance_m", "roll_deg", "towel_width_fraction"} <= set(meta["camera"]["draw"])
+    assert meta["tags"]["light_style"] == meta["lights"]["style"] and "zero_depth_fraction" in meta["render"]
     assert meta["generator_version"] == GENERATOR_VERSION and meta["seed"] == 7
     assert set(meta["camera"]["intrinsics"]) == {"fx", "fy", "cx", "cy", "width", "height"}
     assert np.allclose(np.asarray(meta["camera"]["pose"]["R"]) @ np.asarray(meta["camera"]["pose"]["R"]).T,
