@@ -120,10 +120,11 @@ def corner_supports(positions: np.ndarray, grid: tuple[int, int], corners: list[
         others = triangles[~near]
         heights = _layers_at(positions[c], positions, others)
         zc = positions[c, 2]
-        if any((h > zc + layer_gap_m).any() for h in [heights, *_ring(positions[c], cover_radius_m, positions, others)]):
+        above = [heights, *_ring(positions[c], cover_radius_m, positions, others)]
+        below = [heights, *_ring(positions[c], rest_radius_m, positions, others)]
+        if any((h > zc + layer_gap_m).any() for h in above):
             out.append("covered")
-        elif any((h < zc - layer_gap_m).any() for h in [heights, *_ring(positions[c], rest_radius_m, positions,
-                                                                         others)]):
+        elif any((h < zc - layer_gap_m).any() for h in below):
             out.append("on_cloth")
         else:
             out.append("on_table")

@@ -12,6 +12,7 @@ raised.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -160,11 +161,14 @@ class CrumpleSimulation:
         self._still, self._snapshot = 0, None
         mujoco.mj_forward(self.model, self.data)
 
-    def execute(self, rng: np.random.Generator, steps: list[list[tuple[str, dict]]]) -> SimulationResult:
+    def execute(self, rng: np.random.Generator, steps: list[list[tuple[str, dict]]],
+                worth_settling: Callable[[], bool] | None = None) -> SimulationResult:
         """Run primitive steps in order (each planned from the state when it starts), then settle.
 
         A step's primitives run together; the next step starts once its grasps have ended
-        and the towel has slowed down (or after ``step_pause_max_s``).
+        and the towel has slowed down (or after ``step_pause_max_s``). ``worth_settling``
+        is asked once the last step is done: when it says no (the towel is clearly not
+        where the caller wants it), the result is ``abandoned`` without paying for settling.
         """
         from simgen.primitives import ANCHORED, PLANNERS, anchor
 
@@ -197,6 +201,9 @@ class CrumpleSimulation:
                     self._step()
                 clock = self._charge([name for name, _ in step], clock)
             self.data.xfrc_applied[:] = 0
+            if worth_settling is not None and not worth_settling():
+                self._charge(["abandoned"], clock)
+                return self._result(False, "abandoned", record, {}, folds)
             self._relax()
             self._still, self._snapshot = 0, None
             while not self._settled():

@@ -16,6 +16,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from dataset_contract.configurations import check_class_weights
 from simgen.camera import (
     CameraPose,
     Intrinsics,
@@ -27,7 +28,6 @@ from simgen.camera import (
 from simgen.cloth import CLOTH_MODELS, TowelParams
 from simgen.clutter import draw_clutter, place_clutter
 from simgen.colour import kelvin_to_rgb
-from simgen.configuration import ConfigurationState, classify_state
 from simgen.config import (
     LIGHT_STYLES,
     CameraConfig,
@@ -42,6 +42,7 @@ from simgen.config import (
     check_weights,
     parse_section,
 )
+from simgen.configuration import ConfigurationState, classify_state
 from simgen.crumple import CRUMPLE_MODES
 from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_depth
 from simgen.labels import CornerLabel, label_corners, visible_points, with_supports
@@ -54,7 +55,6 @@ from simgen.scene import CLUTTER_KINDS, TOWEL_INSTANCE, LightParams, Scene, Scen
 from simgen.textures import SPLITS, TABLE_FAMILIES, TOWEL_FAMILIES, TextureSource
 from simgen.towel_tag import draw_towel_tag
 from simgen.version import GENERATOR_VERSION
-from dataset_contract.configurations import check_class_weights
 
 # appended streams leave the earlier ones unchanged (SeedSequence.spawn child i depends only on i)
 #: The ground seen in the image reaches this fraction of a fitted shadow map's half-width: MuJoCo's
@@ -296,12 +296,21 @@ class TowelSampler:
         start_meta, landed = result.start_pose, sim.snapshot()
         tries: list[dict] = []
         state = None
-        for attempt in range(self.crumple.max_class_retries + 1):
+        last = self.crumple.max_class_retries
+        for attempt in range(last + 1):
             if attempt:
                 sim.restore(landed)
             steps = plan_recipe(rng, target, self.crumple.wrinkle_probability)
-            result = sim.execute(rng, steps)
+            folds = sum(name == "fold" for step in steps for name, _ in step)
+
+            def worth_settling(folds: int = folds) -> bool:  # a try far off its class is re-planned unsettled
+                return self._classify(sim.scene, folds).name == target
+
+            result = sim.execute(rng, steps, None if attempt == last else worth_settling)
             result.start_pose = start_meta
+            if result.reason == "abandoned":
+                tries.append(dict(reached="abandoned", primitives=[m["primitive"] for m in result.actions]))
+                continue
             if not result.ok:
                 return result, None, tries
             state = self._classify(sim.scene, result.folds)
