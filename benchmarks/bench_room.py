@@ -5,8 +5,9 @@ Method: compose conf/generate.yaml twice, once with ``scene=room`` and once with
 ``camera.aspect=1:1``, i.e. 512x512 frames), build one sampler each in this process, render
 one warm-up sample each (GL context, shaders, imports), then generate samples 0..n-1
 alternating between the two, so both see the same machine load. Reported: median and mean
-CPU seconds (time.process_time) per attempt of each stage (build / simulate / render /
-label), and the room's extra build + render time. Build includes drawing the scene (room
+CPU seconds (time.process_time) of each stage (build / simulate / render / label) over
+the attempts that reached it (a rejected attempt is not rendered), and the room's extra
+build + render time from those means. Build includes drawing the scene (room
 textures included), simulate includes placing the hard negatives; the simulation itself is
 the same for both (the table plane is infinite for contact), so its difference is noise.
 Usage:
@@ -49,12 +50,14 @@ def main() -> None:
             out = sampler.generate(args.seed, index)
             timing[name].append(out.timing)
             accepted[name] += out.accepted
-    print(f"{args.n} samples each, overrides {overrides}; CPU ms per attempt, median (mean)")
+    print(f"{args.n} samples each, overrides {overrides}; CPU ms per attempt that reached the stage, median (mean)")
     means = {}
     for name, rows in timing.items():
         table = np.array([[row[s] for s in STAGES] for row in rows]) * 1e3
-        means[name] = dict(zip(STAGES, table.mean(0)))
-        cells = "  ".join(f"{s} {m:6.1f} ({a:6.1f})" for s, m, a in zip(STAGES, np.median(table, 0), table.mean(0)))
+        reached = np.where(table > 0, table, np.nan)  # a stage an attempt never reached reads 0
+        med, mean = np.nanmedian(reached, 0), np.nanmean(reached, 0)
+        means[name] = dict(zip(STAGES, mean))
+        cells = "  ".join(f"{s} {m:6.1f} ({a:6.1f})" for s, m, a in zip(STAGES, med, mean))
         print(f"  {name:14s} {cells}  accepted {accepted[name]}/{args.n}")
     extra = {s: means["room"][s] - means["table_clutter"][s] for s in ("build", "render")}
     print(f"room extra (means): build {extra['build']:+.1f} ms, render {extra['render']:+.1f} ms, "

@@ -31,6 +31,7 @@ body frame with z = 0 at what it stands on (the floor, or the table top for item
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -65,6 +66,9 @@ class Part:
     material: str
     quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     mesh: str | None = None
+    # the floor, walls and ceiling cast none: nothing they could shade is in view, and in every
+    # directional shadow map they would fill all texels (the largest part of a room's render)
+    casts_shadow: bool = True
 
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned bounding box in the body frame: centre (3,), half extents (3,)."""
@@ -541,7 +545,8 @@ def _wall_board(d: _Draw) -> tuple[list[Part], dict]:
     parts = [_box((bw / 2, 0.01, bh / 2), (0, 0.01, z), frame),
              _box((bw / 2 - f, 0.002, bh / 2 - f), (0, 0.022, z),
                   d.colour("board", surface, 0.5 if kind == "whiteboard" else 0.05, 0.5))]
-    return parts, dict(style=kind, size_m=[float(bw), float(bh)])
+    # flat on the wall: their shadows would be a sliver, their shadow-map fill is not
+    return [dataclasses.replace(p, casts_shadow=False) for p in parts], dict(style=kind, size_m=[float(bw), float(bh)])
 
 
 def _door(d: _Draw) -> tuple[list[Part], dict]:
@@ -551,7 +556,7 @@ def _door(d: _Draw) -> tuple[list[Part], dict]:
     parts = [_box((dw / 2 + 0.05, 0.012, dh / 2 + 0.025), (0, 0.012, dh / 2 + 0.025), d.painted("door_frame")),
              _box((dw / 2, 0.02, dh / 2), (0, 0.03, dh / 2), panel),
              _box((0.06, 0.03, 0.012), (dw / 2 - 0.1, 0.07, 1.0), d.metal())]
-    return parts, dict(size_m=[float(dw), float(dh)])
+    return [dataclasses.replace(p, casts_shadow=False) for p in parts], dict(size_m=[float(dw), float(dh)])
 
 
 # ----------------------------------------------------------------------------- table-top items
@@ -692,6 +697,7 @@ def draw_room(rng: np.random.Generator, cfg: RoomConfig, towel_size_m: tuple[flo
         spos[axis] = (lo if side < 0 else hi)[axis] - side * 0.008
         shell.append(_box(skirt, (spos[0], spos[1], floor_z + 0.04), skirting))
     table_parts, table_meta = _table(d, (float(half[0]), float(half[1])), height, thickness)
+    shell = [dataclasses.replace(p, casts_shadow=False) for p in shell]
     structure = [Piece("room", "room_shell", (0.0, 0.0, 0.0), 0.0, tuple(shell)),
                  Piece("table", "room_table", (float(centre[0]), float(centre[1]), 0.0), 0.0, tuple(table_parts))]
 
@@ -844,7 +850,7 @@ def add_room(spec: mujoco.MjSpec, room: RoomSpec) -> None:
         body = spec.worldbody.add_body(name=piece.name, pos=list(piece.pos), quat=list(yaw_quat(piece.yaw)))
         for p in piece.parts:
             kwargs = dict(type=types[p.shape], pos=list(p.pos), quat=list(p.quat), material=p.material, contype=0,
-                          conaffinity=0)
+                          conaffinity=0, castshadow=p.casts_shadow)
             if p.shape == "mesh":
                 kwargs["meshname"] = f"room_mesh_{p.mesh}"
             else:

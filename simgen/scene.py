@@ -204,7 +204,9 @@ class Scene:
         So the towel is framed as a photographer would frame it, no corner is hidden by
         background (whose instance id 0 the labels could not name), and the lighting
         reaches the towel. Names of the moved pieces are in ``hidden_from_view``. Pure
-        function of the state and poses, so rendering stays deterministic.
+        function of the state and poses, so rendering stays deterministic. (Culling pieces
+        outside the view as well was tried: with the margin their shadows need, it moved
+        1-5 of ~13 pieces and saved no measurable render time.)
         """
         if self.spec.room is None:
             return

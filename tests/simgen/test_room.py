@@ -92,6 +92,10 @@ def test_room_compiles_with_every_piece_and_only_the_table_collides():
     room_geoms = np.isin(m.geom_bodyid, [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, p.name)
                                          for p in spec.room.structure + spec.room.furniture])
     assert room_geoms.sum() > 60 and not scene.geom_instance[room_geoms].any()
+    # floor, walls and ceiling cast no shadow (nothing in view lies under them); the table does
+    shell = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "room_shell")
+    table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "room_table")
+    assert not m.geom_castshadow[m.geom_bodyid == shell].any() and m.geom_castshadow[m.geom_bodyid == table].all()
     # items wait below the floor until placed
     assert (scene.model.body_pos[scene.item_bodies, 2] == PARK_Z).all()
     meta = draws["scene"]
