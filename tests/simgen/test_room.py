@@ -271,3 +271,19 @@ def test_furniture_in_the_cameras_way_is_moved_out_of_the_view():
         assert shelf.name not in scene.hidden_from_view
         assert scene.model.body_pos[body, 2] == pytest.approx(shelf.pos[2])
     sampler.close()
+
+
+@pytest.mark.gl
+@gl
+def test_same_seed_same_room_sample():
+    """generate() end to end in a room: same (seed, index) -> same images, ids and metadata."""
+    sampler = TowelSampler(scene={"room": {"enabled": True, "hard_negatives": {"count_range": [3, 3]}}},
+                           crumple={"mode_weights": {"flat": 1.0}})
+    first, second = (sampler.generate(seed=6, index=1) for _ in range(2))
+    assert first.accepted, first.rejection_reason
+    np.testing.assert_array_equal(first.rgb, second.rgb)
+    np.testing.assert_array_equal(first.instance_mask, second.instance_mask)
+    assert first.meta == second.meta
+    assert first.meta["tags"]["room"] == "yes"
+    assert first.meta["tags"]["hard_negatives"] == str(sum(h["placed"] for h in first.meta["scene"]["hard_negatives"]))
+    sampler.close()
