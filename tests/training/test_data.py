@@ -169,6 +169,17 @@ def test_geometric_augmentation_moves_labels_with_the_pixels(tmp_path):
         np.testing.assert_allclose(out_theta[0], np.arctan2(dx, dy))
 
 
+def test_transposed_crop_without_corners_gives_tensors():
+    """A crop can hold no corner; transposing the empty (0, 2) label array must still give a
+    tensor (an empty view keeps a negative stride, which torch refuses)."""
+    from training.data import GeometricAugmentation
+
+    params = {"hflip": False, "vflip": False, "transpose": True}
+    _, _, corners, angles = GeometricAugmentation().apply(np.zeros((8, 8, 3), np.uint8), None, np.zeros((0, 2)),
+                                                          np.zeros(0), params)
+    assert torch.as_tensor(corners).shape == (0, 2) and torch.as_tensor(angles).shape == (0,)
+
+
 def test_hue_rotation_and_blur_behave():
     from training.data.augmentation import gaussian_blur, rotate_hue
 

@@ -154,7 +154,7 @@ class GeometricAugmentation:
             dy = -dy
         if params["transpose"] and height == width:
             rgb, depth = rgb.transpose(1, 0, 2), None if depth is None else depth.T
-            corners = corners[:, ::-1]
+            corners = corners[:, ::-1].copy()   # a copy: an empty (0, 2) view keeps its negative stride
             dx, dy = dy, dx
         contiguous = None if depth is None else np.ascontiguousarray(depth)
         return np.ascontiguousarray(rgb), contiguous, np.ascontiguousarray(corners), np.arctan2(dx, dy)

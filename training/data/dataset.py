@@ -245,8 +245,8 @@ class TowelDataset(Dataset):
             network_input = to_input_tensor(rgb, depth)
         item_out: dict[str, Any] = {
             "image": network_input,
-            "corners": torch.as_tensor(corners, dtype=torch.float32).reshape(-1, 2),
-            "angles": torch.as_tensor(angles, dtype=torch.float32).reshape(-1),
+            "corners": torch.from_numpy(np.array(corners, dtype=np.float32).reshape(-1, 2)),
+            "angles": torch.from_numpy(np.array(angles, dtype=np.float32).reshape(-1)),
             "index": index,
             "key": self.samples[index].key,
             "original_size": original,
