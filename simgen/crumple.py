@@ -205,10 +205,13 @@ def _tuck(rng, cloth: ClothHandle, positions: np.ndarray, start: float) -> Grasp
 
 
 def fold_action(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndarray, axis: int,
-                start: float, fraction_range: tuple[float, float] = (0.35, 0.75)) -> Grasp:
+                start: float, fraction_range: tuple[float, float] = (0.35, 0.75),
+                toward: np.ndarray | None = None) -> Grasp:
     """Two hands take the far edge of one side of the towel's ``axis`` and lay it over the fold line.
 
     Planned from the current positions (N, 3), so a second fold acts on the folded towel.
+    With ``toward`` (a point (2,), e.g. the table centre) the flap is carried towards it, so
+    a towel lying near the table edge is not folded over the edge.
     """
     reverse = bool(rng.integers(2))
     nx, ny = cloth.grid
@@ -216,6 +219,8 @@ def fold_action(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndar
     direction = (grid[-1, :, :2].mean(0) - grid[0, :, :2].mean(0)) if axis == 0 else \
         (grid[:, -1, :2].mean(0) - grid[:, 0, :2].mean(0))
     direction /= max(np.linalg.norm(direction), 1e-9)
+    if toward is not None:  # the flip side is the one at negative s: it moves along +direction
+        reverse = bool((np.asarray(toward) - positions[:, :2].mean(0)) @ direction < 0)
     if reverse:
         direction = -direction
     centre = positions[:, :2].mean(0)

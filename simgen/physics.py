@@ -185,6 +185,8 @@ class CrumpleSimulation:
                 positions = self.cloth.positions(self.data)
                 current: list[Grasp] = []
                 for hand, (name, kwargs) in enumerate(step):
+                    if name == "fold":  # fold towards the table's middle, never over its edge
+                        kwargs = dict(kwargs, toward=np.asarray(self.scene.spec.table_centre_xy))
                     planned, meta = PLANNERS[name](rng, self.cloth, positions, t0 + 0.05 * hand, **kwargs)
                     current += planned
                     record.append(meta)

@@ -39,13 +39,15 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / max(float(np.linalg.norm(v)), 1e-9)
 
 
-def mirror_moves(points: np.ndarray, through: np.ndarray, normal: np.ndarray, final_z: float) -> np.ndarray:
+def mirror_moves(points: np.ndarray, through: np.ndarray, normal: np.ndarray,
+                 final_z: float | np.ndarray) -> np.ndarray:
     """Per-vertex moves (P, 3) that reflect ``points`` (P, 3) across a vertical fold plane.
 
     A flap turned over lies mirrored across its fold line: the vertex next to a corner ends
     up on the other side of it. Moving a grasped patch rigidly instead would ask the cloth
     to stretch, and the capped hand would stall in the air with the flap half turned.
-    ``through`` is a point on the fold line (2,), ``normal`` its unit normal (2,).
+    ``through`` is a point on the fold line (2,), ``normal`` its unit normal (2,);
+    ``final_z`` the height each vertex ends at (scalar or (P,)).
     """
     xy = points[:, :2]
     side = (xy - through) @ normal
@@ -131,9 +133,11 @@ def corner_under(rng: np.random.Generator, cloth: ClothHandle, positions: np.nda
 
 
 def fold(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndarray, start: float, axis: int,
-         fraction_range: tuple[float, float] = (0.56, 0.66)) -> tuple[list[Grasp], dict]:
-    """Fold along the towel's ``axis`` with the fold line at a fraction drawn from ``fraction_range``."""
-    grasp = fold_action(rng, cloth, positions, axis, start, fraction_range)
+         fraction_range: tuple[float, float] = (0.56, 0.66), toward: np.ndarray | None = None
+         ) -> tuple[list[Grasp], dict]:
+    """Fold along the towel's ``axis`` with the fold line at a fraction drawn from ``fraction_range``,
+    the flap carried towards ``toward`` (the table centre) when given."""
+    grasp = fold_action(rng, cloth, positions, axis, start, fraction_range, toward)
     grasp.hold = 0.15
     # fold_action moves each patch rigidly by its centre's reflection; reflect every vertex
     normal = _unit(grasp.moves[0][:2])
@@ -146,7 +150,12 @@ def fold(rng: np.random.Generator, cloth: ClothHandle, positions: np.ndarray, st
         if min(np.linalg.norm(hands_xy - positions[c, :2], axis=1)) < 0.05 and \
                 not any(c in p for p in grasp.patches):
             grasp.patches.append(cloth.patch(c))
-    grasp.moves = [mirror_moves(positions[p], through, normal, positions[p, 2].min() + 2 * cloth.params.radius_m)
+    # turned over, a stack of layers ends upside down on top of the rest: the highest vertex
+    # of the carried edge lands lowest, one cloth thickness above the towel's top
+    carried = np.concatenate(grasp.patches)
+    top, base = positions[:, 2].max(), positions[carried, 2].max()
+    grasp.moves = [mirror_moves(positions[p], through, normal,
+                                top + 2 * cloth.params.radius_m + (base - positions[p, 2]))
                    for p in grasp.patches]
     return [grasp], dict(primitive="fold", axis="xy"[axis], fraction_range=list(fraction_range), lift_m=grasp.lift)
 

@@ -39,6 +39,10 @@ def _adjacent_pairs(rng: np.random.Generator) -> tuple[int, int, int, int]:
 _SHARED_DEPTH = (0.35, 0.5)
 
 
+#: Fold-line fraction of a second fold (the first: simgen.primitives.fold's default).
+SECOND_FOLD = (0.5, 0.56)
+
+
 def _lay(corner: int | None, shared: bool = False) -> Call:
     return ("corner_to_cloth", dict(corner=corner, depth_range=_SHARED_DEPTH) if shared else dict(corner=corner))
 
@@ -88,7 +92,7 @@ def plan_recipe(rng: np.random.Generator, target: str, wrinkle_probability: floa
         return pre + [[("corner_under", dict(corner=b)), ("corner_under", dict(corner=d))],
                       [_lay(a, True), _lay(c, True)]]
     axis = int(rng.integers(2))
-    steps = pre + [[("fold", dict(axis=axis))]]
-    if target == "fold_2x":
-        steps.append([("fold", dict(axis=1 - axis))])
+    steps = [[("fold", dict(axis=axis))]]   # folded from a spread towel; wrinkles would spoil the stack
+    if target == "fold_2x":  # the folded stack is thicker and stiffer: it needs less overshoot
+        steps.append([("fold", dict(axis=1 - axis, fraction_range=SECOND_FOLD))])
     return steps
