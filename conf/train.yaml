@@ -1,12 +1,16 @@
-# python -m training: train DenseRegNet (CeDiRNet-3DoF). Pick a recipe with experiment=...
-# (pretrain_synthetic, finetune_vicos, the Table II ablations, cpu_demo); see docs/training.md.
-# _self_ comes first so that the groups and the experiment override this file's values.
+# python -m training: train a method (default CeDiRNet-3DoF = method=cedirnet; the Table IV
+# baselines: method=heatmap, centernet, faster_rcnn, each with its own model=<method>_<backbone>).
+# Pick a recipe with experiment=... (pretrain_synthetic, finetune_vicos, the Table II
+# ablations, cpu_demo); see docs/training.md.
+# _self_ comes first so that the groups and the experiment override this file's values; the
+# method comes after model and data, so it can pick its own model and data settings.
 defaults:
   - _self_
   - model: mobilenetv2
   - data: synthetic
   - optim: adam_poly
   - localizer: locnet
+  - method: cedirnet
   - experiment: null
 
 name: default            # run name; checkpoints and logs go to run_dir
@@ -15,11 +19,11 @@ seed: 0
 dataset_root: data/vicos_towels   # the real ViCoS Towel Dataset (finetune experiments)
 synthetic_root: outputs/synthetic  # a simgen dataset (pretraining)
 
-# The paper's uncertainty-weighted L1 losses; the sigmas are learnable and optimised.
-loss:
-  _target_: training.losses.CeDiRNetLoss
-  uncertainty_weighting: true
-  predict_angle: ${model.predict_angle}
+# The evaluator handed to the trainer for validation (samples, predictions -> results):
+# training never imports the evaluation package itself.
+evaluator:
+  _target_: evaluation.evaluate_predictions
+  _partial_: true
 
 # Arguments of training.train.Trainer (explicit, see its docstring).
 trainer:

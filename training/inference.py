@@ -12,7 +12,7 @@ training.export_onnx, which holds DenseRegNet + localizer heatmap).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -124,12 +124,21 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
     return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 
+def as_method(method: Any, peak_options: dict[str, Any] | None = None) -> Any:
+    """A training.methods.Method as it is, or a CeDiRNet localizer module wrapped in
+    :class:`training.methods.CeDiRNetMethod` (the callers that predate methods pass one)."""
+    from training.methods import CeDiRNetMethod, Method
+
+    return method if isinstance(method, Method) else CeDiRNetMethod(method, peak_options)
+
+
 @torch.no_grad()
-def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
+def predict_dataset(model: nn.Module, localizer: Any, dataset: Any, device: torch.device | str,
                     batch_size: int = 4, threshold: float = 0.1, peak_options: dict[str, Any] | None = None,
                     num_workers: int = 0) -> dict[str, ImagePrediction]:
     """Predictions for every item of a TowelDataset (no augmentation), keyed by dataset key.
 
+    ``localizer``: a training.methods.Method, or (CeDiRNet) the localizer module.
     Items are batched by shape (whole short_side frames of mixed aspects differ), and
     each item's peaks are mapped back through its own frame size and crop offset."""
     from torch.utils.data import DataLoader
@@ -137,6 +146,7 @@ def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device
     from training.data.dataset import collate, shape_batches
 
     device = torch.device(device)
+    method = as_method(localizer, peak_options).to(device)
     was_training = model.training
     model.eval()
     batches = shape_batches(dataset, batch_size) if hasattr(dataset, "item_shape") else None
@@ -145,32 +155,37 @@ def predict_dataset(model: nn.Module, localizer: nn.Module, dataset: Any, device
               DataLoader(dataset, batch_size=batch_size, shuffle=False, num_workers=num_workers, collate_fn=collate))
     predictions: dict[str, ImagePrediction] = {}
     for batch in loader:
-        outputs, heatmap = run_network(model, localizer, batch["image"].to(device))
+        decoded_batch = method.detect(model, batch["image"].to(device), threshold)
         frames = batch.get("network_size") or [dataset.size] * len(batch["key"])
         offsets = batch.get("crop_offset") or [(0, 0)] * len(batch["key"])
         for key, original, frame, offset, decoded in zip(batch["key"], batch["original_size"], frames, offsets,
-                                                         decode_outputs(outputs, heatmap, threshold, peak_options)):
+                                                         decoded_batch):
             predictions[key] = to_original(*decoded, tuple(frame), tuple(original), tuple(offset)).to_prediction()
     model.train(was_training)
     return predictions
 
 
-def evaluate_model(model: nn.Module, localizer: nn.Module, dataset: Any, device: torch.device | str,
+def evaluate_model(model: nn.Module, localizer: Any, dataset: Any, device: torch.device | str,
                    batch_size: int = 4, threshold: float = 0.1, eval_size: Sequence[int] | None = None,
-                   candidate_threshold: float | None = None, eval_resize: str | None = None) -> dict[str, float]:
-    """Validation metrics (evaluation package) of a model on a dataset, as flat floats.
+                   candidate_threshold: float | None = None, eval_resize: str | None = None,
+                   evaluate: Callable[..., dict[str, Any]] | None = None) -> dict[str, float]:
+    """Validation metrics of a model on a dataset, as flat floats.
 
-    Peaks are kept down to ``candidate_threshold`` (default: threshold / 4) so the
-    evaluator's score sweep can find the best operating point; the headline metrics use
-    ``threshold``. ``eval_resize`` (default: the dataset's resize mode) says how images
-    reach ``eval_size``: stretched to it (the paper), or short side at its side."""
-    from evaluation import evaluate_predictions
-
+    ``localizer``: a Method or a CeDiRNet localizer. ``evaluate`` is the evaluator the
+    caller hands in (evaluation.evaluate_predictions or one with the same signature):
+    this package does not import the evaluation package itself. Peaks are kept down to
+    ``candidate_threshold`` (default: threshold / 4) so the evaluator's score sweep can
+    find the best operating point; the headline metrics use ``threshold``.
+    ``eval_resize`` (default: the dataset's resize mode) says how images reach
+    ``eval_size``: stretched to it (the paper), or short side at its side."""
+    if evaluate is None:
+        raise ValueError("evaluate_model needs evaluate=, e.g. evaluation.evaluate_predictions (the trainer gets "
+                         "it from the config's evaluator node)")
     candidates = threshold / 4 if candidate_threshold is None else candidate_threshold
     eval_resize = eval_resize or getattr(dataset, "resize", "stretch")
     predictions = predict_dataset(model, localizer, dataset, device, batch_size=batch_size, threshold=candidates)
-    results = evaluate_predictions(dataset.samples, predictions, eval_size=tuple(eval_size) if eval_size else None,
-                                   score_threshold=threshold, breakdown_tags=(), eval_resize=eval_resize)
+    results = evaluate(dataset.samples, predictions, eval_size=tuple(eval_size) if eval_size else None,
+                       score_threshold=threshold, breakdown_tags=(), eval_resize=eval_resize)
     return {k: float(v) for k, v in results["metrics"].items() if isinstance(v, int | float)}
 
 
@@ -215,7 +230,7 @@ class GraspPointDetector:
     def __init__(self, model: nn.Module | None, localizer: nn.Module | None, size: int | Sequence[int],
                  channels: str, max_depth_m: float = 2.0, threshold: float = 0.1, device: str | torch.device = "cpu",
                  peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None,
-                 depth_encoding: str = "absolute", resize: str = "stretch") -> None:
+                 depth_encoding: str = "absolute", resize: str = "stretch", method: Any = None) -> None:
         self.device = torch.device(device)
         # NHWC: 1.4x faster for the CPU demo model, 1.05x for ConvNeXt-B at 768 (this CPU).
         self.model = model.to(self.device, memory_format=torch.channels_last).eval() if model is not None else None
@@ -228,8 +243,13 @@ class GraspPointDetector:
         self.threshold = float(threshold)
         self.peak_options = peak_options
         self.runner = runner
-        if runner is None and (self.model is None or self.localizer is None):
-            raise ValueError("GraspPointDetector needs a model and a localizer, or an ONNX runner")
+        if runner is None and (self.model is None or (self.localizer is None and method is None)):
+            raise ValueError("GraspPointDetector needs a model and a localizer (or a method), or an ONNX runner")
+        #: how outputs become detections (training.methods); CeDiRNet's wraps the localizer
+        self.method = (method if method is not None
+                       else as_method(self.localizer, peak_options) if self.localizer is not None else None)
+        if self.method is not None:
+            self.method.to(self.device)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, device: str | torch.device = "cpu",
@@ -250,7 +270,8 @@ class GraspPointDetector:
         if not data:
             raise CheckpointError(path, "checkpoint has no 'data' entry (input size and channels)")
         config = state.get("config") or {}
-        localizer_module = cls._localizer(localizer, localizer_checkpoint, config)
+        method = cls._baseline_method(config)
+        localizer_module = cls._localizer(localizer, localizer_checkpoint, config) if method is None else None
         if threshold is None:
             threshold = float((config.get("trainer") or {}).get("peak_threshold", 0.1))
         runner = None
@@ -260,7 +281,19 @@ class GraspPointDetector:
                    max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
                    peak_options=peak_options, runner=runner,
                    depth_encoding=data.get("depth_encoding", "absolute"),
-                   resize=data.get("resize", "stretch"))  # older checkpoints: the paper's stretch
+                   resize=data.get("resize", "stretch"),  # older checkpoints: the paper's stretch
+                   method=method)
+
+    @staticmethod
+    def _baseline_method(config: dict[str, Any]) -> Any:
+        """The run's method when it is not CeDiRNet (whose decoding needs the localizer
+        chosen at load time); None for CeDiRNet and for checkpoints that predate methods."""
+        node = config.get("method")
+        if not isinstance(node, dict) or node.get("_target_", "").endswith("CeDiRNetMethod"):
+            return None
+        from hydra.utils import instantiate
+
+        return instantiate(node)
 
     @staticmethod
     def _localizer(localizer: str | nn.Module | None, checkpoint: str | None, config: dict[str, Any]) -> nn.Module:
@@ -305,6 +338,9 @@ class GraspPointDetector:
     def predict(self, rgb: np.ndarray, depth: np.ndarray | None = None) -> Detections:
         """Detections for one image; points and angles in the image's own pixels."""
         image = self.preprocess(rgb, depth)
+        if self.runner is None and self.localizer is None:  # a baseline method
+            points, scores, angles = self.method.detect(self.model, image.to(self.device), self.threshold)[0]
+            return to_original(points, scores, angles, tuple(image.shape[-2:]), tuple(np.asarray(rgb).shape[:2]))
         outputs, heatmap = self.forward(image)
         points, scores, angles = decode_outputs(outputs, heatmap, self.threshold, self.peak_options)[0]
         return to_original(points, scores, angles, tuple(image.shape[-2:]), tuple(np.asarray(rgb).shape[:2]))

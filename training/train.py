@@ -9,7 +9,11 @@ and hands them to :class:`Trainer`, which never sees the config itself. The loop
   (``epochs`` x steps per epoch), so a run stopped early or resumed keeps its schedule;
 * writes last.pt atomically with the full state (see training.checkpoint) and resumes
   from it exactly: same sample order, same augmentation, same dropout masks;
-* validates through the evaluation package and keeps best.pt;
+* is generic over a *method* (training.methods): the model, its targets and loss, and
+  its decoding; CeDiRNet-3DoF (``method=cedirnet``, the default) is one of them;
+* validates with the evaluator it is handed (``evaluator``: samples, predictions ->
+  results; ``evaluation.evaluate_predictions`` from the config), so this package never
+  imports the evaluation package, and keeps best.pt;
 * stops cleanly at a time budget (``max_minutes``), counted over resumed segments too.
 """
 
@@ -49,6 +53,8 @@ from training.distributed import (
     pick_device,
     setup_distributed,
 )
+from training.methods import CeDiRNetMethod, Method
+from training.methods.cedirnet import field_image  # noqa: F401  (kept importable from here)
 
 LAST = "last.pt"
 BEST = "best.pt"
@@ -62,18 +68,19 @@ def seed_everything(seed: int) -> None:
 
 class TrainingModule(nn.Module):
     """The network and its loss as one module, so DDP also averages the gradients of the
-    loss's learnable uncertainty weights across processes."""
+    loss's learnable uncertainty weights across processes. The method (not a module: it
+    holds only frozen parts and settings) says how a batch becomes a loss."""
 
-    def __init__(self, model: nn.Module, loss: nn.Module) -> None:
+    def __init__(self, model: nn.Module, loss: nn.Module, method: Method | None = None) -> None:
         super().__init__()
         self.model = model
         self.loss = loss
+        self.method = method or Method()
 
-    def forward(self, image: torch.Tensor, targets: dict[str, torch.Tensor]
+    def forward(self, image: torch.Tensor, targets: dict[str, torch.Tensor],
+                corners: list[torch.Tensor] | None = None, angles: list[torch.Tensor] | None = None
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor], dict[str, torch.Tensor]]:
-        outputs = self.model(image)
-        loss, parts = self.loss({k: v.float() for k, v in outputs.items()}, targets)
-        return loss, parts, outputs
+        return self.method.training_forward(self.model, self.loss, image, targets, corners or [], angles or [])
 
 
 @dataclass(frozen=True)
@@ -107,23 +114,22 @@ def sigma_values(loss: nn.Module) -> dict[str, float]:
     return {name: float(p.detach().float().mean()) for name, p in loss.named_parameters()}
 
 
-def field_image(field: torch.Tensor) -> torch.Tensor:
-    """(2, H, W) unit-vector field -> (3, H, W) colour image in [0, 1] for TensorBoard:
-    red = x component, green = y component, blue constant."""
-    x, y = field[0].float(), field[1].float()
-    return torch.stack([(x + 1) / 2, (y + 1) / 2, torch.full_like(x, 0.5)]).clamp(0, 1)
-
-
 class Trainer:
-    """Train DenseRegNet with explicit arguments (see ``run`` for how a config fills them).
+    """Train a method's model with explicit arguments (see ``run`` for how a config fills them).
 
     Args:
-        model: DenseRegNet; ``model_config`` is its resolved config, stored in checkpoints.
-        loss: CeDiRNetLoss (its parameters are optimised too).
+        model: the method's network (DenseRegNet for CeDiRNet); ``model_config`` is its
+            resolved config, stored in checkpoints.
+        loss: the method's loss module (CeDiRNetLoss; its parameters are optimised too).
+        method: a training.methods.Method; None: CeDiRNet-3DoF decoded by ``localizer``.
+            The trainer installs the method's per-item target builder on ``train_set``.
+        evaluator: (samples, predictions, eval_size=, score_threshold=, eval_resize=) ->
+            results dict with a "metrics" mapping (evaluation.evaluate_predictions); None:
+            no validation.
         train_set / val_set: TowelDataset items (val_set None: no validation).
         make_optimizer: params -> optimizer.  make_scheduler: (optimizer, total_steps) -> scheduler.
-        localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W), frozen; used for validation
-            and the TensorBoard heatmap images.
+        localizer: CeDiRNet only, when ``method`` is None: direction (B, 2, H, W) -> heatmap
+            (B, 1, H, W), frozen; used for validation and the TensorBoard heatmap images.
         run_dir: where last.pt, best.pt, tensorboard/ and metrics go.
         resume: "auto" (resume from run_dir/last.pt when it exists), True (must exist), False.
         init_from: checkpoint whose model weights start the run (fine-tuning).
@@ -145,7 +151,8 @@ class Trainer:
                  image_log_every_steps: int = 500, peak_threshold: float = 0.1,
                  eval_size: tuple[int, int] | None = None,
                  best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
-                 tensorboard: bool = True, channels_last: bool = True) -> None:
+                 tensorboard: bool = True, channels_last: bool = True, method: Method | None = None,
+                 evaluator: Callable[..., dict[str, Any]] | None = None) -> None:
         self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))
         self.device = pick_device(device, self.context.local_rank)
         self.amp = AmpSettings.resolve(amp, self.device)
@@ -171,11 +178,15 @@ class Trainer:
         # NHWC activations: 1.6x faster CPU training of the demo model (oneDNN), and the layout
         # tensor cores prefer under AMP. Parameters keep their values; checkpoints are unaffected.
         self.memory_format = torch.channels_last if channels_last else torch.contiguous_format
-        self.module = TrainingModule(model.to(memory_format=self.memory_format), loss).to(self.device)
-        self.localizer = localizer.to(self.device).eval() if localizer is not None else None
-        if self.localizer is not None:
-            for p in self.localizer.parameters():
-                p.requires_grad_(False)
+        if method is None:
+            method = CeDiRNetMethod(localizer) if localizer is not None else None
+        self.method = method.to(self.device) if method is not None else None
+        self.localizer = getattr(self.method, "localizer", None)
+        self.evaluator = evaluator
+        builder = self.method.target_builder() if self.method is not None else None
+        if builder is not None and getattr(train_set, "targets", None) is None:
+            train_set.targets = builder
+        self.module = TrainingModule(model.to(memory_format=self.memory_format), loss, self.method).to(self.device)
         self.loader, self.sampler = build_loader(train_set, self.batch_size, shuffle=True, seed=self.seed,
                                                  num_workers=num_workers, rank=self.context.rank,
                                                  world_size=self.context.world_size)
@@ -247,6 +258,7 @@ class Trainer:
             "step_in_epoch": self.step_in_epoch, "total_steps": self.total_steps,
             "elapsed_seconds": self.elapsed_seconds, "best_metric": self.best_metric,
             "metrics": self.metrics, "finished": self.finished,
+            "method": self.method.name if self.method is not None else "cedirnet",
             "data": {"size": list(self.train_set.size), "channels": self.train_set.channels,
                      "max_depth_m": self.train_set.max_depth_m, "depth_encoding": self.train_set.depth_encoding,
                      "resize": self.train_set.resize},
@@ -270,7 +282,7 @@ class Trainer:
         targets = {k: v.to(self.device, non_blocking=True) for k, v in batch["targets"].items()}
         self.optimizer.zero_grad(set_to_none=True)
         with self._autocast():
-            loss, parts, outputs = self.parallel(image, targets)
+            loss, parts, outputs = self.parallel(image, targets, batch["corners"], batch["angles"])
         if not torch.isfinite(loss):
             raise FloatingPointError(f"loss is {loss.item()} at step {self.step} (epoch {self.epoch}); lower the "
                                      "learning rate or check the data")
@@ -342,14 +354,14 @@ class Trainer:
 
     def validate(self) -> dict[str, float]:
         """Evaluate on the validation set (rank 0 predicts; others wait) and keep best.pt."""
-        if self.val_set is None or self.localizer is None:
+        if self.val_set is None or self.method is None or self.evaluator is None:
             return self.metrics
         if self.context.is_main:
             from training.inference import evaluate_model
 
-            metrics = evaluate_model(self.module.model, self.localizer, self.val_set, self.device,
+            metrics = evaluate_model(self.module.model, self.method, self.val_set, self.device,
                                      batch_size=self.batch_size, threshold=self.peak_threshold,
-                                     eval_size=self.eval_size)
+                                     eval_size=self.eval_size, evaluate=self.evaluator)
             metrics = {f"val/{k}": v for k, v in metrics.items()}
             self.metrics = {**metrics, "epoch": float(self.epoch), "step": float(self.step)}
             if self.writer is not None:
@@ -379,22 +391,9 @@ class Trainer:
             for key, value in sigma_values(self.module.loss).items():
                 self.writer.add_scalar(f"uncertainty/{key}", value, self.step)
             self.writer.add_scalar("train/lr", self.scheduler.get_last_lr()[0], self.step)
-        if self.image_log_every_steps and self.step % self.image_log_every_steps == 0:
+        if self.image_log_every_steps and self.step % self.image_log_every_steps == 0 and self.method is not None:
             with torch.no_grad():
-                predicted = outputs["direction"][0, :2].detach().float().cpu()
-                true = batch["targets"]["direction"][0, :2].float()
-                self.writer.add_image("fields/direction_predicted", field_image(predicted), self.step)
-                self.writer.add_image("fields/direction_true", field_image(true), self.step)
-                if "orientation" in outputs and "orientation" in batch["targets"]:
-                    self.writer.add_image("fields/orientation_predicted",
-                                          field_image(outputs["orientation"][0].detach().float().cpu()), self.step)
-                    self.writer.add_image("fields/orientation_true",
-                                          field_image(batch["targets"]["orientation"][0].float()), self.step)
-                if self.localizer is not None:
-                    heatmap = self.localizer(outputs["direction"][:1, :2].detach().float())[0]
-                    self.writer.add_image("fields/heatmap", (heatmap / heatmap.max().clamp(min=1e-6)).cpu(),
-                                          self.step)
-                self.writer.add_image("input/rgb", batch["image"][0, :3].clamp(0, 1), self.step)
+                self.method.log_images(self.writer, batch, outputs, self.step)
 
 
 def run(cfg: Any) -> dict[str, float]:
@@ -406,14 +405,15 @@ def run(cfg: Any) -> dict[str, float]:
     model_config = OmegaConf.to_container(cfg.model, resolve=True)
     model = instantiate(cfg.model)
     loss = instantiate(cfg.loss)
-    localizer = instantiate(cfg.localizer) if cfg.get("localizer") is not None else None
-    train_set = instantiate(cfg.data.train)
+    method = instantiate(cfg.method)
+    evaluator = instantiate(cfg.evaluator) if cfg.get("evaluator") is not None else None
+    train_set = instantiate(cfg.data.train, targets=method.target_builder())
     val_set = instantiate(cfg.data.val) if cfg.data.get("val") is not None else None
     trainer = Trainer(
         model=model, loss=loss, model_config=model_config, train_set=train_set, val_set=val_set,
         make_optimizer=instantiate(cfg.optim.optimizer, _partial_=True),
         make_scheduler=instantiate(cfg.optim.scheduler, _partial_=True),
-        localizer=localizer, run_dir=cfg.run_dir, config=OmegaConf.to_container(cfg, resolve=True),
+        method=method, evaluator=evaluator, run_dir=cfg.run_dir, config=OmegaConf.to_container(cfg, resolve=True),
         **OmegaConf.to_container(cfg.trainer, resolve=True),
     )
     metrics = trainer.fit()

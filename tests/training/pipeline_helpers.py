@@ -13,6 +13,7 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
+from evaluation import evaluate_predictions
 from training.data import PaperAugmentation, TowelDataset
 from training.localization import build_localizer
 from training.losses import CeDiRNetLoss
@@ -53,7 +54,7 @@ def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 
                              augmentation=PaperAugmentation() if augment else None, resize=resize, crop=True)
     val_set = TowelDataset(val_root, size=size, channels=channels, resize=resize) if val_root else None
     defaults = {"device": "cpu", "eval_size": None, "progress": False, "tensorboard": False, "peak_threshold": 0.3,
-                "checkpoint_every_steps": 0}
+                "checkpoint_every_steps": 0, "evaluator": evaluate_predictions}
     return Trainer(model=instantiate(config), loss=CeDiRNetLoss(predict_angle=config["predict_angle"]),
                    model_config=config, train_set=train_set, val_set=val_set,
                    make_optimizer=lambda params: torch.optim.Adam(params, lr=lr),

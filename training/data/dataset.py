@@ -14,7 +14,7 @@ scaled to the input. Two resize modes (``resize``, see training.data.transforms)
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -77,11 +77,14 @@ class TowelDataset(Dataset):
         crop: under ``short_side``, a random size x size window per (seed, epoch, index)
             instead of the whole frame (training: a batch needs one shape). Ignored under
             ``stretch``, whose frames already have one shape.
+        targets: the method's per-item target builder, (corners (N, 2), angles (N,),
+            height, width) -> {name: tensor} (training.methods.Method.target_builder);
+            None: CeDiRNet-3DoF's dense fields (training.targets.make_targets).
 
     An item, for ``dataset[(epoch, index)]`` or ``dataset[index]`` (epoch 0)::
 
         image         (C, H, W) float32   RGB in [0, 1] (+ depth in [0, 1])
-        targets       dict of training.targets tensors at (H, W)
+        targets       dict of the method's target tensors (default: training.targets at (H, W))
         corners       (N, 2) float32      x, y in item pixels (only corners inside the item)
         angles        (N,) float32        radians, ViCoS convention, in the resized image
         index         int; key str; original_size (height, width) of the source image
@@ -97,7 +100,8 @@ class TowelDataset(Dataset):
                  augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
                  cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
                  geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute",
-                 resize: str = "stretch", crop: bool = False) -> None:
+                 resize: str = "stretch", crop: bool = False, targets: Callable[..., dict[str, Any]] | None = None
+                 ) -> None:
         self.resize = check_resize_mode(resize)
         if resize == "short_side":
             side = short_side_of(size)
@@ -117,6 +121,7 @@ class TowelDataset(Dataset):
         self.seed = int(seed)
         self.max_depth_m = float(max_depth_m)
         self.with_targets = with_targets
+        self.targets = targets
         self.samples: list[Sample] = filter_samples(open_dataset(self.root), self.split)
         if limit is not None:
             self.samples = self.samples[: int(limit)]
@@ -257,7 +262,7 @@ class TowelDataset(Dataset):
             from training.targets import make_targets
 
             height, width = network_input.shape[-2:]
-            targets = make_targets(corners, angles, int(height), int(width))
+            targets = (self.targets or make_targets)(corners, angles, int(height), int(width))
             item_out["targets"] = {k: torch.as_tensor(v) for k, v in targets.items()}
         return item_out
 

@@ -1,13 +1,21 @@
-"""Dense regression models of CeDiRNet-3DoF (see docs/model.md)."""
+"""Models: CeDiRNet-3DoF's DenseRegNet (docs/model.md) and the Table IV baselines' networks
+(docs/baselines.md)."""
 
 from training.models.dense_regnet import ENCODER_VARIANTS, DenseRegNet, build_dense_regnet
 from training.models.encoder import ModelConfigError, extend_stem_with_zero_channels, offline_weights_path
+from training.models.faster_rcnn import FASTER_RCNN_VARIANTS, build_faster_rcnn
+from training.models.keypoint_net import KEYPOINT_VARIANTS, KeypointNet, build_keypoint_net
 
 __all__ = [
     "ENCODER_VARIANTS",
+    "FASTER_RCNN_VARIANTS",
+    "KEYPOINT_VARIANTS",
     "DenseRegNet",
+    "KeypointNet",
     "ModelConfigError",
     "build_dense_regnet",
+    "build_faster_rcnn",
+    "build_keypoint_net",
     "extend_stem_with_zero_channels",
     "offline_weights_path",
 ]

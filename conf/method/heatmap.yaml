@@ -1,0 +1,19 @@
+# @package _global_
+# Cloth keypoints (Lips et al. 2024): KeypointNet with full-resolution Gaussian heatmaps and a
+# sin/cos angle head, positive-weighted BCE, the repository's peak detection. CPU scale by
+# default (MobileNetV2, offline weights); paper scale: model=heatmap_convnext_base.
+defaults:
+  - override /model: heatmap_mobilenetv2
+method:
+  _target_: training.methods.HeatmapMethod
+  sigma: 2.0               # Gaussian sigma in input pixels (256 px inputs; 4 at 512-768)
+  angle_radius: 4.0        # the angle head is trained within this many pixels of a corner
+  predict_angle: true
+localizer: null
+loss:
+  _target_: training.methods.HeatmapLoss
+  positive_weight: 10.0
+  angle_weight: 1.0
+  predict_angle: ${method.predict_angle}
+trainer:
+  peak_threshold: 0.3      # sigmoid heatmap score of a detection

@@ -1,0 +1,10 @@
+# Unit tests: timm's test ConvNeXt, random init, the CenterNet method's code path.
+_target_: training.models.build_keypoint_net
+encoder: test_convnext
+in_channels: 4
+pretrained: false
+heads: {heatmap: 1, offset: 2, angle: 2}
+upsample: false
+pyramid_channels: 32
+segmentation_channels: 32
+dropout: 0.0

@@ -1,0 +1,20 @@
+"""Training methods: CeDiRNet-3DoF and the Table IV baselines (see training.methods.base)."""
+
+from training.methods.base import Decoded, Method, TargetBuilder
+from training.methods.cedirnet import CeDiRNetMethod
+from training.methods.faster_rcnn import DetectorLoss, FasterRCNNMethod
+from training.methods.keypoints import CenterNetLoss, CenterNetMethod, HeatmapLoss, HeatmapMethod, KeypointTargets
+
+__all__ = [
+    "CeDiRNetMethod",
+    "CenterNetLoss",
+    "CenterNetMethod",
+    "Decoded",
+    "DetectorLoss",
+    "FasterRCNNMethod",
+    "HeatmapLoss",
+    "HeatmapMethod",
+    "KeypointTargets",
+    "Method",
+    "TargetBuilder",
+]
