@@ -6,7 +6,9 @@ Layouts (rates in percent, one decimal; errors in evaluation pixels and degrees)
   localization error [px], orientation error [deg].
 * Table III, :func:`tag_table`: one row per (tag, value): image count and P, R, F1 at the
   main tau for one run, or F1 per run when several runs are compared.
-* Table IV, :func:`methods_table`: one row per method: F1 at 20, 10 and 5 px.
+* Table IV, :func:`methods_table`: one row per method: F1 at 20, 10 and 5 px; and
+  :func:`related_methods_table`, the paper's layout (model, backbone, training epochs,
+  depth, P, R, F1) next to the paper's F1, with rows that have no results yet.
 
 Every table renders as Markdown, CSV or LaTeX (booktabs) through :meth:`Table.render`.
 ``runs`` is always a mapping ``{name: results}``; pass ``{"ours": results}`` for one.
@@ -122,6 +124,27 @@ def methods_table(runs: Mapping[str, Mapping[str, Any]], taus: Sequence[float] =
     rows = [[run] + [_pct(r["metrics"].get(f"f1@{n}")) for n in names] for run, r in runs.items()]
     return Table(caption="F1 [%] of each method at several tolerances (per-image averaged)",
                  header=["Method"] + [f"F1@{n}" for n in names], rows=rows)
+
+
+def related_methods_table(entries: Sequence[Mapping[str, Any]], tau: float = 20) -> Table:
+    """Table IV in the paper's layout, one row per entry.
+
+    Each entry: ``model``, ``backbone``, ``epochs`` (str), ``depth`` (bool), ``paper_f1``
+    (percent or None), ``results`` (a results dict or None: P, R, F1 print as '-') and
+    ``note`` (why a row has no results)."""
+    name = f"{int(tau)}px" if float(tau).is_integer() else f"{tau:g}px"
+    rows = []
+    for entry in entries:
+        metrics = (entry.get("results") or {}).get("metrics", {})
+        paper = entry.get("paper_f1")
+        rows.append([entry["model"], entry["backbone"], entry["epochs"], "yes" if entry.get("depth") else "no",
+                     _pct(metrics.get(f"precision@{name}")), _pct(metrics.get(f"recall@{name}")),
+                     _pct(metrics.get(f"f1@{name}")), "-" if paper is None else f"{paper:.1f}",
+                     entry.get("note", "")])
+    return Table(caption=f"Related methods (Table IV layout): detection at {name} (per-image averaged), ours next "
+                         "to the paper's F1",
+                 header=["Model", "Backbone", "Epochs", "Depth", "P [%]", "R [%]", "F1 [%]", "Paper F1 [%]",
+                         "Note"], rows=rows)
 
 
 def paper_tables(runs: Mapping[str, Mapping[str, Any]]) -> dict[str, Table]:

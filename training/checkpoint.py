@@ -38,7 +38,9 @@ RESUME_KEYS = ("optimizer", "scheduler", "scaler", "rng", "epoch", "step", "step
 
 #: Model-config keys that change how weights are initialised but not the architecture:
 #: a checkpoint trained with pretrained=offline loads into a pretrained=false network.
-NON_ARCHITECTURE_KEYS = frozenset({"pretrained"})
+#: Faster R-CNN's resize targets and detection cap follow the stage's image size (512 px
+#: pretraining, 768 px fine-tuning) without changing a weight.
+NON_ARCHITECTURE_KEYS = frozenset({"pretrained", "min_size", "max_size", "detections_per_image"})
 
 
 class CheckpointError(RuntimeError):

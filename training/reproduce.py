@@ -7,7 +7,16 @@ resolution, evaluates with the evaluation package (768x768, tau 20/10/5 px) and 
 the tables as Markdown, CSV and LaTeX. ``dry_run=true`` only prints the plan and builds
 the tables from the runs that already exist; ``checkpoints`` maps a row's run name
 (finetune_vicos, no_uncertainty, shared_head, no_angle, rgb_only, no_pretrain,
-no_pretrain_rgb) to an existing checkpoint to use instead of training it.
+no_pretrain_rgb; Table IV also table4_faster_rcnn, table4_heatmap, table4_centernet) to
+an existing checkpoint to use instead of training it.
+
+Table IV (:data:`TABLE4_PAPER`) lists every row of the paper's related-methods table.
+The rows with a method here (Faster R-CNN, cloth keypoints, CenterNet, CeDiRNet-3DoF) are
+trained the paper's way: RGB, synthetic pretraining (512x512) then ViCoS fine-tuning
+(768x768), 10 + 10 epochs (the paper gives epochs only for CeDiRNet; the baselines get
+the same schedule), the paper-scale backbones; the others are listed as "not
+implemented: <reason>". It is written in the paper's layout (model, backbone, training
+epochs, depth, P, R, F1) next to the paper's F1.
 """
 
 from __future__ import annotations
@@ -43,7 +52,33 @@ class Row:
 
     @property
     def pretrain_name(self) -> str:
-        return "pretrain_synthetic" if self.experiment == "finetune_vicos" else f"pretrain_{self.run_name}"
+        return "pretrain_synthetic" if self.run_name == "finetune_vicos" else f"pretrain_{self.run_name}"
+
+
+@dataclass(frozen=True)
+class PaperRow:
+    """One row of the paper's Table IV: what the paper trained, its F1, and either the
+    Row that reproduces it here or why it is not implemented."""
+
+    model: str
+    backbone: str
+    paper_f1: float | None  # percent; None: not in REFERENCE.md section 6
+    row: Row | None = None
+    depth: bool = False
+    epochs: str = "10 + 10"  # synthetic pretraining + real fine-tuning epochs ("-": not trained here)
+    left_out: str = ""  # why there is no implementation (row None)
+    display: str = ""  # the Model cell, when it differs from the row's name
+
+    @property
+    def label(self) -> str:
+        return self.display or (self.row.name if self.row is not None else self.model)
+
+
+def method_row(name: str, run_name: str, method: str, model: str) -> Row:
+    """A Table IV baseline: RGB, pretraining on synthetic then fine-tuning on ViCoS (768x768),
+    the same experiments as CeDiRNet's with the method and its paper-scale model swapped in."""
+    common = (f"method={method}", f"model={model}", *RGB)
+    return Row(name, "finetune_vicos", common, (*common, f"name={run_name}"))
 
 
 FULL = Row("CeDiRNet-3DoF (RGB-D)", "finetune_vicos")
@@ -57,7 +92,33 @@ TABLE2 = (
     Row("w/o synthetic pretraining (RGB-D)", "no_pretrain", None),
     Row("w/o synthetic pretraining (RGB)", "no_pretrain", None, (*RGB, "name=no_pretrain_rgb")),
 )
-TABLES: dict[str, tuple[Row, ...]] = {"table2": TABLE2, "table3": (FULL,), "table4": (RGB_ONLY, FULL)}
+#: The paper's Table IV (REFERENCE.md section 6, RGB, F1 at 20 px), best first, then ours.
+NO_TRANSFORMERS = ("needs Hugging Face transformers, which is not installed here (a large dependency with its own "
+                   "pins), and trains for hundreds of epochs to converge; see docs/baselines.md")
+TABLE4_PAPER: tuple[PaperRow, ...] = (
+    PaperRow("DINO", "-", 72.7, left_out="no maintained pip library (MMDetection and detrex are frameworks of their "
+                                         "own, not in this environment)"),
+    PaperRow("Deformable DETR", "-", 71.6, left_out=NO_TRANSFORMERS),
+    PaperRow("Faster R-CNN", "ResNeXt-101 32x8d FPN", 68.3,
+             method_row("Faster R-CNN (corner boxes)", "table4_faster_rcnn", "faster_rcnn", "faster_rcnn_resnext101")),
+    PaperRow("Cloth keypoints (heatmaps)", "ConvNeXt-B", 65.7,
+             method_row("Cloth keypoints (heatmaps)", "table4_heatmap", "heatmap", "heatmap_convnext_base")),
+    PaperRow("DETR", "-", 61.2, left_out=NO_TRANSFORMERS),
+    PaperRow("CenterNet++", "-", 49.4, left_out="a keypoint-triplet detector with research code only, no maintained "
+                                                "library; the CenterNet row covers the family"),
+    PaperRow("YOLOv7", "-", 48.3, left_out="GPL-3.0 code distributed as scripts, no maintained library with a "
+                                           "compatible licence"),
+    PaperRow("P2PNet", "-", 46.2, left_out="crowd-counting point regressor with research code only, no maintained "
+                                           "library"),
+    PaperRow("CenterNet", "ConvNeXt-B", 30.6,
+             method_row("CenterNet (heatmap + offset)", "table4_centernet", "centernet", "centernet_convnext_base")),
+    PaperRow("PET", "-", 22.2, left_out="crowd-counting point-query transformer with research code only, no "
+                                        "maintained library"),
+    PaperRow("CeDiRNet-3DoF", "ConvNeXt-B", 78.0, RGB_ONLY, display="CeDiRNet-3DoF (RGB only)"),
+    PaperRow("CeDiRNet-3DoF", "ConvNeXt-B", 81.4, FULL, depth=True),
+)
+TABLE4 = tuple(r.row for r in TABLE4_PAPER if r.row is not None)
+TABLES: dict[str, tuple[Row, ...]] = {"table2": TABLE2, "table3": (FULL,), "table4": TABLE4}
 #: The splits each table is evaluated on (conf/split names).
 SPLITS = ("test", "novel_cloth", "novel_background", "novel_both")
 
@@ -105,7 +166,7 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
     from training.inference import GraspPointDetector, predict_dataset
 
     device = str(pick_device(device))  # "auto": the GPU when there is one
-    detector = GraspPointDetector.from_checkpoint(checkpoint, device=device)
+    detector = GraspPointDetector.from_checkpoint(checkpoint, device=device)  # any method (its config says)
     threshold = detector.threshold if threshold is None else threshold
     results = {}
     for split in splits:
@@ -117,7 +178,7 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
             if "selects no samples" in str(exc):
                 continue
             raise
-        predictions = predict_dataset(detector.model, detector.localizer, dataset, device, batch_size=batch_size,
+        predictions = predict_dataset(detector.model, detector.method, dataset, device, batch_size=batch_size,
                                       threshold=threshold / 4)
         results[split] = evaluate_predictions(dataset.samples, predictions, eval_size=eval_size,
                                               score_threshold=threshold, eval_resize=detector.resize)
@@ -126,11 +187,18 @@ def evaluate_checkpoint(checkpoint: Path, dataset_root: Path, splits: Sequence[s
 
 def assemble_tables(table: str, results: dict[str, dict[str, dict[str, Any]]], out: Path) -> list[Path]:
     """Write the paper-style table(s) for ``table`` from {row: {split: results}}."""
-    from evaluation.tables import FORMATS, ablation_table, methods_table, tag_table
+    from evaluation.tables import FORMATS, ablation_table, methods_table, related_methods_table, tag_table
 
     tables = {}
     test_runs = {row: by_split["test"] for row, by_split in results.items() if "test" in by_split}
-    if not test_runs:
+    if table == "table4":  # every paper row, with or without results
+        tables["table4_related_methods"] = related_methods_table([
+            {"model": p.label, "backbone": p.backbone, "epochs": p.epochs if p.row is not None else "-",
+             "depth": p.depth, "paper_f1": p.paper_f1,
+             "results": test_runs.get(p.row.name) if p.row is not None else None,
+             "note": f"not implemented: {p.left_out}" if p.row is None else
+             ("" if p.row.name in test_runs else "not trained yet")} for p in TABLE4_PAPER])
+    if not test_runs and not tables:
         return []
     if table == "table2":
         tables["table2_ablation"] = ablation_table(test_runs)
@@ -138,7 +206,7 @@ def assemble_tables(table: str, results: dict[str, dict[str, dict[str, Any]]], o
         tables["table3_tags"] = tag_table(test_runs)
         subsets = {f"{row} / {split}": r for row, by_split in results.items() for split, r in by_split.items()}
         tables["table3_subsets"] = ablation_table(subsets)
-    if table == "table4":
+    if table == "table4" and test_runs:
         tables["table4_methods"] = methods_table(test_runs)
     paths = []
     for stem, content in tables.items():
@@ -165,6 +233,13 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                        f"{[r.run_name for r in TABLES[cfg.table]]}")
     plan: list[dict[str, Any]] = []
     results: dict[str, dict[str, dict[str, Any]]] = {}
+    if cfg.table == "table4":
+        for paper in TABLE4_PAPER:
+            if paper.row is None:
+                plan.append({"row": paper.model, "run_dir": None, "finished": False,
+                             "command": None, "not_implemented": paper.left_out})
+                print(f"[reproduce] SKIP  {paper.model} (paper F1 {paper.paper_f1}): not implemented: "
+                      f"{paper.left_out}")
     for row in TABLES[cfg.table]:
         checkpoint = Path(checkpoints[row.run_name]) if row.run_name in checkpoints else None
         if checkpoint is None:

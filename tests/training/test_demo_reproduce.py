@@ -47,7 +47,8 @@ def test_tables_are_assembled_from_checkpoints(tmp_path, vicos_tree, table):
     rows = [r.name for r in TABLE2 if r.run_name in runs]
     mapping = "{" + ",".join(f"{run_name}:'{checkpoint}'" for run_name in runs) + "}"
     result = reproduce([f"dataset_root={vicos_tree.root}", f"runs_root={tmp_path / 'runs'}", f"table={table}",
-                        f"out={tmp_path / 'out'}", f"+checkpoints={mapping}", "threshold=0.3"])
+                        f"out={tmp_path / 'out'}", f"+checkpoints={mapping}", "threshold=0.3",
+                        "dry_run=true"])  # Table IV's baseline rows have no checkpoint here: do not train them
     assert result["rows"] == sorted(rows)
     markdown = [p for p in result["tables"] if p.endswith(".md")]
     assert markdown
@@ -56,3 +57,53 @@ def test_tables_are_assembled_from_checkpoints(tmp_path, vicos_tree, table):
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert set(results[rows[0]]) <= {"test", "novel_cloth", "novel_background", "novel_both"}
     assert "test" in results[rows[0]]
+
+
+def test_table4_dry_run_lists_every_paper_row(tmp_path, vicos_tree):
+    from pipeline_helpers import compose_config
+
+    from training.reproduce import TABLE4_PAPER
+
+    result = reproduce([f"dataset_root={vicos_tree.root}", f"runs_root={tmp_path / 'runs'}", "dry_run=true",
+                        f"out={tmp_path / 'out'}", "table=table4"])
+    planned_rows = {step["row"] for step in result["plan"]}
+    assert planned_rows == {p.row.name if p.row else p.model for p in TABLE4_PAPER}
+    skipped = {step["row"] for step in result["plan"] if step.get("not_implemented")}
+    assert skipped == {"DINO", "Deformable DETR", "DETR", "CenterNet++", "YOLOv7", "P2PNet", "PET"}
+    for step in result["plan"]:  # every planned stage composes, RGB, with its method's paper-scale model
+        if step["command"] is None:
+            continue
+        cfg = compose_config("train", step["command"].split()[3:])
+        rgbd = step["row"] == "CeDiRNet-3DoF (RGB-D)"  # ours with depth, beside the paper's RGB rows
+        assert (cfg.data.channels, cfg.model.in_channels) == (("rgbd", 4) if rgbd else ("rgb", 3))
+        assert cfg.data.size == (512 if "experiment=pretrain_synthetic" in step["command"] else 768)
+        if "method=heatmap" in step["command"]:
+            assert cfg.model.encoder == "convnext_base" and cfg.method._target_.endswith("HeatmapMethod")
+        if "method=faster_rcnn" in step["command"]:
+            assert cfg.model.backbone == "resnext101_32x8d"
+    finetunes = [s["command"] for s in result["plan"] if s["command"] and "method=centernet" in s["command"]]
+    assert len(finetunes) == 2 and "pretrain_run=" in finetunes[1]
+    text = (tmp_path / "out" / "table4_related_methods.md").read_text()
+    assert "not implemented" in text and "68.3" in text and "ResNeXt-101" in text
+    assert "CeDiRNet-3DoF (RGB only)" in text
+    assert {p.suffix for p in (tmp_path / "out").glob("table4_related_methods.*")} == {".md", ".csv", ".tex"}
+
+
+def test_table4_scores_a_baseline_checkpoint(tmp_path, vicos_tree):
+    from pipeline_helpers import compose_config
+
+    from training.train import run as train_run
+
+    train_run(compose_config("train", [
+        "method=heatmap", "model=heatmap_tiny", "model.in_channels=3", "data.channels=rgb", "data=vicos",
+        f"dataset_root={vicos_tree.root}", "data.size=64", f"run_dir={tmp_path / 'tiny'}", "trainer.max_steps=1",
+        "trainer.num_workers=0",
+        "trainer.progress=false", "trainer.tensorboard=false", "data.val=null", "trainer.device=cpu"]))
+    checkpoint = tmp_path / "tiny" / "last.pt"
+    result = reproduce([f"dataset_root={vicos_tree.root}", f"runs_root={tmp_path / 'runs'}", "table=table4",
+                        f"out={tmp_path / 'out'}", f"+checkpoints={{table4_heatmap:'{checkpoint}'}}", "threshold=0.1",
+                        "dry_run=true"])
+    assert result["rows"] == ["Cloth keypoints (heatmaps)"]
+    csv_text = (tmp_path / "out" / "table4_related_methods.csv").read_text()
+    line = next(row for row in csv_text.splitlines() if row.startswith("Cloth keypoints"))
+    assert line.split(",")[4] != "-"  # P measured

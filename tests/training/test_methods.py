@@ -181,7 +181,8 @@ def test_faster_rcnn_refuses_rgbd_with_a_clear_error():
 
 
 def test_a_baseline_checkpoint_predicts_through_the_detector(tmp_path, shapes_root):
-    run(compose_config("train", tiny_overrides("heatmap", shapes_root, tmp_path / "run", size=64, extra=("~data.val",))))
+    run(compose_config("train", tiny_overrides("heatmap", shapes_root, tmp_path / "run", size=64,
+                                               extra=("~data.val",))))
     detector = GraspPointDetector.from_checkpoint(tmp_path / "run" / "last.pt", threshold=0.0)
     assert isinstance(detector.method, HeatmapMethod) and detector.localizer is None
     sample = open_dataset(shapes_root)[0]
