@@ -35,7 +35,7 @@ demo: setup
 	HF_HUB_OFFLINE=1 $(PY) -m training.demo
 
 train-locnet: setup
-	$(PY) -m training.locnet_train
+	$(PY) -m training.localization.locnet_train
 
 bench: setup
 	@for script in benchmarks/bench_*.py; do echo "== $$script"; $(PY) $$script || exit 1; done

@@ -1,4 +1,4 @@
-# Train LocNet on synthetic direction fields: python -m training.locnet_train (make train-locnet).
+# Train LocNet on synthetic direction fields: python -m training.localization.locnet_train (make train-locnet).
 # The shipped assets/locnet_v1.pt was made with these defaults (see assets/locnet_v1.json).
 seed: 0
 out: assets/locnet_v1.pt
@@ -24,7 +24,7 @@ model:
   decoder_channels: [32, 32, 16, 16]
 
 fields:
-  _target_: training.locnet_data.FieldSpec
+  _target_: training.localization.locnet_data.FieldSpec
   height: 512
   width: 512
   min_objects: 5

@@ -26,11 +26,11 @@ import numpy as np
 
 from dataset_contract.angles import angle_difference_deg, approach_angle, scale_angles
 from dataset_contract.errors import DatasetError
+from dataset_contract.matching import greedy_rank_flags, greedy_score_matching, match_one_to_one, pairwise_distances
 from dataset_contract.predictions import ImagePrediction
 from dataset_contract.reader import read_image_size
 from dataset_contract.resize import check_resize_mode
 from dataset_contract.tags import STANDARD_TAGS
-from evaluation.matching import greedy_rank_flags, greedy_score_matching, match_one_to_one, pairwise_distances
 from evaluation.metrics import (
     average_precision,
     best_f1,

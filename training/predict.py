@@ -71,7 +71,7 @@ def predict_images(detector: GraspPointDetector, images: list[InputImage], overl
         predictions[item.key] = detections.to_prediction()
         if overlay_dir is not None and i < max_overlays:
             from dataset_contract.io import atomic_save_image
-            from evaluation.overlays import draw_overlay
+            from dataset_contract.overlays import draw_overlay
 
             labels = item.points if item.points is not None else np.zeros((0, 4))
             name = item.key.replace("/", "__").rsplit(".", 1)[0] + ".jpg"

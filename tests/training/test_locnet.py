@@ -9,9 +9,9 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from training.localization import DEFAULT_LOCNET_CHECKPOINT, LocNet, build_localizer, load_locnet
+from training.localization.locnet_data import FieldSpec, centre_heatmap, make_field_sample, make_training_batch
+from training.localization.locnet_train import evaluate_heatmaps, localize_fields, run
 from training.localization.peaks import blur
-from training.locnet_data import FieldSpec, centre_heatmap, make_field_sample, make_training_batch
-from training.locnet_train import evaluate_heatmaps, localize_fields, run
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 

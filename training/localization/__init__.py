@@ -18,7 +18,7 @@ LOCALIZER_KINDS = ("locnet", "voting")
 
 
 def load_locnet(checkpoint: str | Path) -> LocNet:
-    """LocNet from a checkpoint written by training.locnet_train (loads with weights_only=True)."""
+    """LocNet from a checkpoint written by training.localization.locnet_train (loads with weights_only=True)."""
     path = Path(checkpoint)
     if not path.is_file():
         raise FileNotFoundError(f"LocNet checkpoint {path} does not exist; train one with `make train-locnet` "

@@ -1,7 +1,7 @@
 """LocNet: the localization network of CeDiRNet (Tabernik et al.), direction field -> heatmap.
 
 It looks only at the 2 unit-vector channels of a direction field, never at the image, so it
-is domain agnostic: it is trained once on synthetic fields (training.locnet_data) and then
+is domain agnostic: it is trained once on synthetic fields (training.localization.locnet_data) and then
 frozen while DenseRegNet trains. Architecture (REFERENCE.md section 3): four stride-2
 Conv3x3+BN+ReLU down to 1/16, four parallel dilated Conv3x3 (dilations 1, 4, 8, 12)
 concatenated, four stride-2 ConvTranspose5x5+BN+ReLU back up, Conv3x3 to one channel.
