@@ -120,9 +120,19 @@ def test_every_model_config_matches_the_builder_and_tiny_instantiates():
     configs = sorted(CONF_MODEL.glob("*.yaml"))
     assert {p.stem for p in configs} >= {"convnext_base", "convnext_large", "convnext_tiny", "resnet101",
                                          "mobilenetv2", "tiny"}
+    from training.models import build_faster_rcnn, build_keypoint_net
+
+    baselines = {"training.models.build_keypoint_net": ("heatmap_", "centernet_", build_keypoint_net),
+                 "training.models.build_faster_rcnn": ("faster_rcnn_", build_faster_rcnn)}
     for path in configs:
         node = yaml.safe_load(path.read_text())
-        assert node.pop("_target_") == "training.models.build_dense_regnet", path
+        target = node.pop("_target_")
+        if target in baselines:  # the Table IV baselines' networks: <method>_<backbone>.yaml
+            *prefixes, builder = baselines[target]
+            assert path.stem.startswith(tuple(prefixes)), path
+            inspect.signature(builder).bind(**node)
+            continue
+        assert target == "training.models.build_dense_regnet", path
         signature.bind(**node)  # every key is an argument: a typo fails here
         assert node["encoder"] in {v["encoder"] for v in ENCODER_VARIANTS.values()}, path
     model = instantiate(OmegaConf.load(CONF_MODEL / "tiny.yaml"))
