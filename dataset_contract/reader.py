@@ -114,9 +114,6 @@ class Dataset(Sequence):
     def __iter__(self) -> Iterator[Sample]:
         return iter(self.samples)
 
-    def by_key(self) -> dict[str, Sample]:
-        return {s.key: s for s in self.samples}
-
 
 def read_json(path: str | Path) -> Any:
     path = Path(path)

@@ -110,11 +110,14 @@ def average_precision(scores: np.ndarray, tp_flags: np.ndarray, n_gt_total: int)
 
 
 def best_f1(thresholds: np.ndarray, f1: np.ndarray) -> tuple[float, float]:
-    """(best F1, its threshold); the highest threshold wins ties (fewest predictions)."""
-    if len(f1) == 0:
+    """(best F1, its threshold); the highest threshold wins ties (fewest predictions).
+
+    NaN entries (thresholds where no image is scored, e.g. every image skipped for having
+    no ground truth) are ignored; an all-NaN curve has no best point."""
+    f1 = np.asarray(f1, dtype=np.float64)
+    if len(f1) == 0 or np.isnan(f1).all():
         return float("nan"), float("nan")
-    f1 = np.asarray(f1)
-    best = np.flatnonzero(f1 == f1.max())
+    best = np.flatnonzero(f1 == np.nanmax(f1))
     pick = best[np.argmax(np.asarray(thresholds)[best])]
     return float(f1[pick]), float(thresholds[pick])
 

@@ -170,9 +170,6 @@ class Scene:
     def clutter_positions(self) -> np.ndarray:
         return np.array([self.data.qpos[q:q + 3] for q in self.clutter_qpos]).reshape(-1, 3)
 
-    def clutter_speeds(self) -> np.ndarray:
-        return np.array([np.abs(self.data.qvel[d:d + 6]).max() for d in self.clutter_dof])
-
     def place_item(self, j: int, xy: np.ndarray, yaw: float) -> None:
         """Put table-top item j (static) on the table top at ``xy`` turned by ``yaw`` (radians)."""
         b = self.item_bodies[j]

@@ -66,14 +66,6 @@ def barrier(context: DistributedContext) -> None:
         dist.barrier()
 
 
-def all_reduce_mean(value: float, context: DistributedContext, device: torch.device) -> float:
-    if not context.enabled:
-        return value
-    tensor = torch.tensor([value], dtype=torch.float64, device=device)
-    dist.all_reduce(tensor)
-    return float(tensor.item() / context.world_size)
-
-
 def broadcast_flag(flag: bool, context: DistributedContext, device: torch.device) -> bool:
     """Rank 0's decision for everyone (e.g. "the time budget is spent, stop")."""
     if not context.enabled:

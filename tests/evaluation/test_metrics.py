@@ -73,6 +73,14 @@ def test_no_predictions_at_all_and_no_images():
     assert empty["num_images"] == 0 and math.isnan(empty["f1@20px"])
 
 
+def test_skipping_images_without_ground_truth_when_none_has_any():
+    """Every image skipped: the per-image curve is all NaN, and the best F1 is undefined, not an error."""
+    samples = [sample("a", []), sample("b", [])]
+    predictions = {"a": pred([[5.0, 5.0]], [0.9]), "b": pred([[9.0, 9.0]], [0.4])}
+    m = evaluate(samples, predictions, images_without_gt="skip")
+    assert math.isnan(m["best_f1@20px"]) and math.isnan(m["best_f1_threshold@20px"])
+
+
 @pytest.mark.parametrize(("gt_deg", "pred_deg", "error"), [
     (359.0, 1.0, 2.0), (1.0, 359.0, 2.0), (0.0, 360.0, 0.0), (0.0, 721.0, 1.0), (0.0, 180.0, 180.0),
     (-179.0, 179.0, 2.0), (90.0, -90.0, 180.0)])

@@ -135,6 +135,9 @@ def test_every_model_config_matches_the_builder_and_tiny_instantiates():
         assert target == "training.models.build_dense_regnet", path
         signature.bind(**node)  # every key is an argument: a typo fails here
         assert node["encoder"] in {v["encoder"] for v in ENCODER_VARIANTS.values()}, path
+        if path.stem in ENCODER_VARIANTS:  # a variant and its config agree on every shared key
+            variant = ENCODER_VARIANTS[path.stem]
+            assert {k: node[k] for k in variant if k in node} == {k: variant[k] for k in variant if k in node}, path
     model = instantiate(OmegaConf.load(CONF_MODEL / "tiny.yaml"))
     assert model.in_channels == 4
 
