@@ -9,6 +9,7 @@ defaults:
   - camera: default
   - render: default
   - preset: null
+  - override hydra/job_logging: stdout   # no log file and no ./outputs/<date>/ folder per run
   - _self_
 
 n: 8            # number of samples (indices 0 .. n-1)
@@ -32,3 +33,8 @@ sampler:
   textures: ${textures}
   camera: ${camera}
   render: ${render}
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .

@@ -21,6 +21,8 @@ import contextlib
 import logging
 import multiprocessing
 import multiprocessing.util
+import os
+import tempfile
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -29,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from dataset_contract.writer import write_sample
+from simgen.config import ConfigError
 from simgen.dataset_index import (
     append_shard_summary,
     check_compatible,
@@ -206,13 +209,60 @@ def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int,
     return summary
 
 
+#: Smallest frame side simgen draws: below it no towel fits and every corner is out of frame.
+MIN_FRAME_SIDE = 32
+
+
+def _integer(cfg: Any, key: str, minimum: int) -> int:
+    value = cfg.get(key) if hasattr(cfg, "get") else getattr(cfg, key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"config key '{key}' must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def check_run_config(cfg: Any, out: Path) -> None:
+    """Refuse a run that could only fail or write nothing useful, before any file is written.
+
+    Each check names the key (or the path), so ``python -m simgen`` can print one line and
+    exit with status 2 instead of a traceback, a poisoned output folder or an empty dataset.
+    """
+    _integer(cfg, "n", 1)
+    _integer(cfg, "seed", 0)
+    _integer(cfg, "start", 0)
+    _integer(cfg, "workers", 1)
+    _integer(cfg, "max_attempts", 1)
+    num_shards = _integer(cfg, "num_shards", 1)
+    shard = _integer(cfg, "shard", 0)
+    if shard >= num_shards:
+        raise ConfigError(f"config key 'shard' must be below num_shards ({num_shards}), got {shard}")
+    camera = cfg.get("camera") or {}
+    for key in ("width", "height", "short_side"):
+        value = camera.get(key)
+        if value is not None and (not isinstance(value, int) or value < MIN_FRAME_SIDE):
+            raise ConfigError(f"config key 'camera.{key}' must be an integer >= {MIN_FRAME_SIDE} pixels, "
+                              f"got {value!r}")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"out={out} is a file, not a dataset folder")
+    existing = next((p for p in [out, *out.parents] if p.exists()), None)
+    try:  # a real write beats os.access (root passes it on read-only mounts), and leaves nothing
+        os.rmdir(tempfile.mkdtemp(prefix=".simgen-write-check-", dir=existing))
+    except (OSError, TypeError) as err:
+        raise ConfigError(f"out={out} cannot be created: {existing or out} is not writable ({err})") from None
+
+
 def run(cfg: Any) -> dict[str, Any]:
-    """Entry of ``python -m simgen``: unpack the composed config and generate."""
+    """Entry of ``python -m simgen``: check and unpack the composed config, then generate."""
     from hydra.utils import to_absolute_path
     from omegaconf import OmegaConf
 
+    out = Path(to_absolute_path(str(cfg.out)))
+    check_run_config(cfg, out)
     resolved = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
     sampler_config = resolved["sampler"]
+    from simgen.sampler import TowelSampler
+
+    # every sampler key is checked here, before the manifest or any sample is written
+    TowelSampler(**{k: v for k, v in sampler_config.items() if k != "_target_"}).close()
     indices = shard_indices(int(cfg.start), int(cfg.n), int(cfg.shard), int(cfg.num_shards))
     manifest_base = {
         "generator": "simgen",

@@ -85,3 +85,31 @@ def test_submitit_local_multirun_then_finalize_and_card(tmp_path):
                           timeout=120)
     assert card.returncode == 0, card.stderr[-2000:]
     assert f"| images | {accepted} |" in (tmp_path / "card" / "card.md").read_text()
+
+
+@pytest.mark.parametrize("override, key", [("n=0", "'n'"), ("n=-3", "'n'"), ("n=abc", "'n'"), ("seed=-3", "'seed'"),
+                                           ("camera.width=7", "'camera.width'"), ("workers=0", "'workers'"),
+                                           ("shard=4", "'shard'")])
+def test_bad_run_settings_are_refused_before_anything_is_written(tmp_path, override, key):
+    from simgen.config import ConfigError
+    from simgen.runner import check_run_config
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("generate", overrides=[override])
+    with pytest.raises(ConfigError, match=key):
+        check_run_config(cfg, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_error_is_one_line_with_status_2_and_leaves_no_files(tmp_path):
+    a_file = tmp_path / "taken"
+    a_file.write_text("x")
+    for override, named in ((f"out={tmp_path / 'new'}", None), (f"out={a_file}", str(a_file))):
+        args = ["n=0", override] if named is None else [override]
+        done = subprocess.run([sys.executable, "-m", "simgen", *args], cwd=tmp_path, env=_env(),
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2, done.stderr
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and lines[0].startswith("simgen: error:"), done.stderr
+        assert ("'n'" if named is None else named) in lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]   # no dataset, no outputs/ folder
