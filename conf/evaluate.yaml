@@ -2,6 +2,7 @@
 # The split group reads conf/split/<name>.yaml (train, test, novel_cloth, ...).
 defaults:
   - split: test
+  - override hydra/job_logging: stdout
   - _self_
 
 dataset: ???          # dataset root in the canonical (ViCoS) layout
@@ -24,8 +25,9 @@ evaluator:
   max_curve_points: 500
 
 hydra:
+  # nothing is written before the inputs are checked: no run folder, no log file
   run:
-    dir: ${out}
-  output_subdir: .hydra
+    dir: .
+  output_subdir: null
   job:
     chdir: false

@@ -6,6 +6,7 @@ node and calls the library (:mod:`evaluation.report`). Prints the paper-style ta
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +34,34 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     return results
 
 
+USAGE = "python -m evaluation dataset=ROOT predictions=FILE [split=test] [out=DIR]"
+
+
+def check_inputs(cfg: DictConfig) -> None:
+    """One line naming what is missing or wrong, before anything is read or written."""
+    missing = [key for key in ("dataset", "predictions") if OmegaConf.is_missing(cfg, key)]
+    if missing:
+        raise InputError(f"missing {' and '.join(repr(k) for k in missing)}; usage: {USAGE}")
+    if not Path(cfg.dataset).is_dir():
+        raise InputError(f"dataset={cfg.dataset} is not a folder")
+    if not Path(cfg.predictions).is_file():
+        raise InputError(f"predictions={cfg.predictions} is not a file")
+    out = Path(cfg.out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"out={out} is a file, not a folder")
+
+
+class InputError(ValueError):
+    """A command-line input is missing or points nowhere; the message names it."""
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
 def main(cfg: DictConfig) -> None:
+    try:
+        check_inputs(cfg)
+    except InputError as err:
+        print(f"evaluation: error: {err}", file=sys.stderr)
+        sys.exit(2)
     run(cfg)
 
 

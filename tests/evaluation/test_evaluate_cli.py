@@ -77,3 +77,18 @@ def test_missing_required_key_is_named(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "evaluation", f"out={tmp_path}", "predictions=p.json"],
                           capture_output=True, text=True, timeout=120, cwd=Path(CONF).parent)
     assert proc.returncode != 0 and "dataset" in proc.stderr
+
+
+def test_missing_or_wrong_inputs_are_one_line_with_status_2_and_write_nothing(tmp_path):
+    import subprocess
+    import sys
+
+    cases = [([], "'dataset' and 'predictions'"),
+             ([f"dataset={tmp_path / 'nope'}", f"predictions={tmp_path / 'p.json'}"], "is not a folder")]
+    for args, named in cases:
+        done = subprocess.run([sys.executable, "-m", "evaluation", *args], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120)
+        assert done.returncode == 2, done.stderr
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and named in lines[0], done.stderr
+    assert list(tmp_path.iterdir()) == []
