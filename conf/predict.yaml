@@ -1,4 +1,4 @@
-# python -m training.predict checkpoint=runs/<run>/best.pt input=FOLDER_OR_DATASET out=DIR
+# python -m training.predict checkpoint=runs/<run>/best.pt input=IMAGE_FOLDER_OR_DATASET out=DIR
 # input: a canonical dataset (annotations.json; depth is read from its depth/ folders) or
 # any folder of .jpg/.png images (depth, when the model needs it, from depth/<stem>.npy
 # beside rgb/, or <stem>.npy next to the image).
@@ -13,7 +13,11 @@ localizer_kind: null       # null: the localizer the run was trained with; locne
 threshold: null            # null: the run's validation threshold
 overlays: true
 max_overlays: 64
+defaults:
+  - override hydra/job_logging: stdout   # nothing is written before the inputs are checked
+  - _self_
+
 hydra:
   run:
-    dir: ${out}/hydra
+    dir: .
   output_subdir: null

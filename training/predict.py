@@ -5,12 +5,13 @@ evaluation package's format, dataset_contract.predictions) and overlay images.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import hydra
 import numpy as np
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from dataset_contract import DatasetError, ImagePrediction, load_depth_mm, load_rgb, open_dataset, write_predictions
@@ -30,11 +31,19 @@ class InputImage:
 
 
 def list_inputs(folder: str | Path, split: str | None = None) -> list[InputImage]:
-    """The images to run on: a canonical dataset's samples (optionally one split), or every
-    .jpg/.png under a plain folder (skipping depth/ and mask/ folders)."""
+    """The images to run on: a canonical dataset's samples (optionally one split), every
+    .jpg/.png under a plain folder (skipping depth/ and mask/ folders), or one image file
+    (its depth, when there is one, from <stem>.npy beside it)."""
     folder = Path(folder)
+    if folder.is_file():
+        if folder.suffix.lower() not in IMAGE_SUFFIXES:
+            raise DatasetError(folder, f"not an image ({', '.join(IMAGE_SUFFIXES)})")
+        if split:
+            raise DatasetError(folder, "split= needs an annotated dataset folder, not one image")
+        depth = folder.with_suffix(".npy")
+        return [InputImage(folder.name, folder, depth if depth.is_file() else None, None)]
     if not folder.is_dir():
-        raise DatasetError(folder, "input folder not found")
+        raise DatasetError(folder, "input not found (an image file, a folder of images or a dataset)")
     if annotation_files(folder):
         from dataset_contract import filter_samples
         from dataset_contract.split_config import load_split
@@ -94,9 +103,34 @@ def run(cfg: DictConfig) -> Path:
     return path
 
 
+USAGE = "python -m training.predict checkpoint=FILE input=IMAGE_OR_FOLDER out=DIR"
+
+
+def check_inputs(cfg: DictConfig) -> str | None:
+    """What is missing or points nowhere, in one line naming it; None when the run can start."""
+    missing = [key for key in ("checkpoint", "input", "out") if OmegaConf.is_missing(cfg, key)]
+    if missing:
+        return f"missing {', '.join(repr(k) for k in missing)}; usage: {USAGE}"
+    if not Path(cfg.checkpoint).is_file():
+        return f"checkpoint={cfg.checkpoint} is not a file"
+    if not Path(cfg.input).exists():
+        return f"input={cfg.input} not found (an image file, a folder of images or a dataset)"
+    if Path(cfg.out).is_file():
+        return f"out={cfg.out} is a file, not a folder"
+    return None
+
+
 @hydra.main(version_base="1.3", config_path="../conf", config_name="predict")
 def main(cfg: DictConfig) -> None:
-    run(cfg)
+    problem = check_inputs(cfg)
+    if problem is not None:
+        print(f"predict: error: {problem}", file=sys.stderr)
+        sys.exit(2)
+    try:
+        run(cfg)
+    except DatasetError as err:  # a bad input file: one line naming it
+        print(f"predict: error: {err}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

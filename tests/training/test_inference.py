@@ -215,3 +215,31 @@ def test_padding_matches_the_network_stride():
     padded = pad_to_multiple(image)
     assert tuple(padded.shape) == (1, 4, 64, 128)
     assert torch.equal(unpad(padded, (57, 100)), image) and torch.equal(padded[..., 63, 127], image[..., 56, 99])
+
+
+def test_predict_cli_refuses_missing_inputs_in_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    for args, named in (([], "'checkpoint', 'input', 'out'"),
+                        ([f"checkpoint={tmp_path / 'none.pt'}", f"input={tmp_path}", f"out={tmp_path / 'o'}"],
+                         "is not a file")):
+        done = subprocess.run([sys.executable, "-m", "training.predict", *args], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120, env={**__import__("os").environ, "HF_HUB_OFFLINE": "1"})
+        assert done.returncode == 2, done.stderr
+        lines = [line for line in done.stderr.splitlines() if line.strip()]
+        assert len(lines) == 1 and named in lines[0], done.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_single_image_file_is_an_input(tmp_path):
+    from PIL import Image
+
+    from training.predict import list_inputs
+
+    photo = tmp_path / "photo.jpg"
+    Image.fromarray(np.zeros((8, 8, 3), np.uint8)).save(photo)
+    (items,) = list_inputs(photo)
+    assert items.key == "photo.jpg" and items.rgb_path == photo and items.depth_path is None
+    np.save(tmp_path / "photo.npy", np.ones((8, 8), np.float32))
+    assert list_inputs(photo)[0].depth_path == tmp_path / "photo.npy"
