@@ -56,24 +56,23 @@ def vicos_visible_corner_histogram() -> dict[int, float]:
     return hist
 
 
+def _check_range(value: float, target: tuple[float, float], style: str) -> str:
+    low, high = target
+    if value < low:
+        return f"MISS: below {low:{style}}"
+    if value > high:
+        return f"MISS: above {high:{style}}"
+    return "ok"
+
+
 def check_class_fraction(fraction: float) -> str:
     """``"ok"`` or a short, visible miss (``"MISS: below 5%"``) against CLASS_FRACTION_TARGET."""
-    low, high = CLASS_FRACTION_TARGET
-    if fraction < low:
-        return f"MISS: below {low:.0%}"
-    if fraction > high:
-        return f"MISS: above {high:.0%}"
-    return "ok"
+    return _check_range(fraction, CLASS_FRACTION_TARGET, ".0%")
 
 
 def check_mean_visible(mean: float) -> str:
     """``"ok"`` or a miss against MEAN_VISIBLE_CORNERS_TARGET."""
-    low, high = MEAN_VISIBLE_CORNERS_TARGET
-    if mean < low:
-        return f"MISS: below {low}"
-    if mean > high:
-        return f"MISS: above {high}"
-    return "ok"
+    return _check_range(mean, MEAN_VISIBLE_CORNERS_TARGET, "")
 
 
 def towel_width_fraction(mask: np.ndarray) -> float | None:
