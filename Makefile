@@ -32,7 +32,7 @@ lint: setup
 
 # The main job: simulate a small synthetic set, train, evaluate on unseen textures, report.
 demo: setup
-	HF_HUB_OFFLINE=1 $(PY) -m training.demo
+	HF_HUB_OFFLINE=1 $(PY) -m pipeline.demo
 
 train-locnet: setup
 	$(PY) -m training.localization.locnet_train
@@ -42,7 +42,7 @@ bench: setup
 
 # Paper tables; need the real ViCoS Towel Dataset at $(VICOS_ROOT).
 reproduce-table2 reproduce-table3 reproduce-table4: setup
-	$(PY) -m training.reproduce table=$(subst reproduce-,,$@) dataset_root=$(VICOS_ROOT)
+	$(PY) -m pipeline.reproduce table=$(subst reproduce-,,$@) dataset_root=$(VICOS_ROOT)
 
 clean-venv:
 	rm -rf $(VENV)

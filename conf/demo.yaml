@@ -1,4 +1,4 @@
-# make demo = python -m training.demo: simulate -> train -> evaluate on unseen textures -> report.
+# make demo = python -m pipeline.demo: simulate -> train -> evaluate on unseen textures -> report.
 # Rerunning resumes every step (finished generation is skipped, training continues from
 # last.pt within its time budget). Override anything, e.g. generation.train.n=100.
 out: runs/demo
@@ -34,10 +34,10 @@ gallery_images: 16
 report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the report's breakdown table
 # (the ViCoS configuration class, tag `configuration`, has its own table in the paper's class order)
 
-# Held-out sets that each move one axis away from the training distribution (training.shift_suite;
+# Held-out sets that each move one axis away from the training distribution (pipeline.shift_suite;
 # docs/shift_suite.md). Each set's overrides are added to generation.common_overrides; every set
 # but unseen_textures keeps the training textures, so only its own axis moves. `reuse: test` scores
-# the demo's test set instead of generating another. Rerun alone: python -m training.shift_suite
+# the demo's test set instead of generating another. Rerun alone: python -m pipeline.shift_suite
 shift_suite:
   enabled: true
   n: 40                  # images per generated set (~55 s of simgen each on 2 workers; 60 would add ~3 min)

@@ -1,4 +1,4 @@
-# python -m training.reproduce table=table2|table3|table4 dataset_root=/path/to/vicos_towels
+# python -m pipeline.reproduce table=table2|table3|table4 dataset_root=/path/to/vicos_towels
 # (make reproduce-table2 VICOS_ROOT=...). Trains the missing runs of the table's rows
 # (synthetic pretraining needs synthetic_root, a simgen dataset), then evaluates.
 table: table2

@@ -1,5 +1,5 @@
 # @package _global_
-# CPU-scale training (used by training.demo): ImageNet MobileNetV2 (offline weights),
+# CPU-scale training (used by pipeline.demo): ImageNet MobileNetV2 (offline weights),
 # RGB-D with the short side at 256 (aspect kept: 256x256 random crops for training, whole
 # frames for evaluation), depth as height above the table, a time budget, a higher
 # learning rate for a short run.

@@ -1,4 +1,4 @@
-"""training.reproduce on the ViCoS-like fixture: the plan (dry run), table assembly from
+"""pipeline.reproduce on the ViCoS-like fixture: the plan (dry run), table assembly from
 given checkpoints, and a clear error when the dataset is missing."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from hydra import compose, initialize_config_dir
 from pipeline_helpers import CONF, make_trainer, single_thread  # noqa: F401
 
 from dataset_contract import DatasetError
-from training.reproduce import TABLE2, run
+from pipeline.reproduce import TABLE2, run
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -62,7 +62,7 @@ def test_tables_are_assembled_from_checkpoints(tmp_path, vicos_tree, table):
 def test_table4_dry_run_lists_every_paper_row(tmp_path, vicos_tree):
     from pipeline_helpers import compose_config
 
-    from training.reproduce import TABLE4_PAPER
+    from pipeline.reproduce import TABLE4_PAPER
 
     result = reproduce([f"dataset_root={vicos_tree.root}", f"runs_root={tmp_path / 'runs'}", "dry_run=true",
                         f"out={tmp_path / 'out'}", "table=table4"])

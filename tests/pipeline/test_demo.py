@@ -11,7 +11,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from pipeline_helpers import CONF, single_thread  # noqa: F401
 
-from training.demo import run
+from pipeline.demo import run
 
 pytestmark = [pytest.mark.usefixtures("single_thread"), pytest.mark.slow, pytest.mark.gl]
 
@@ -70,7 +70,7 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
         again = run(cfg)  # everything done: skips generation and training, re-reports
         assert again["f1@20px"] == summary["f1@20px"]
 
-        from training.shift_suite import run as suite_run
+        from pipeline.shift_suite import run as suite_run
 
         alone = suite_run(cfg)  # the separate command on the demo's model gives the same numbers
         assert alone["wide_frame"]["f1@20px"] == sets["wide_frame"]["f1@20px"]

@@ -19,7 +19,7 @@ from training.localization import build_localizer
 from training.losses import CeDiRNetLoss
 from training.train import Trainer
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
+CONF = Path(__file__).resolve().parents[1] / "conf"
 EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
 
 

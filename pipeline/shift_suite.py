@@ -10,8 +10,8 @@ set reports F1, P and R at 20 px and its F1 as a ratio of the reference's, passi
 target ratio (the brief: 0.9).
 
 ``make demo`` runs it after training (conf/demo.yaml ``shift_suite``);
-``python -m training.shift_suite`` re-runs it on the model the demo already trained (same
-config, same overrides: ``python -m training.shift_suite shift_suite.n=20``). A set
+``python -m pipeline.shift_suite`` re-runs it on the model the demo already trained (same
+config, same overrides: ``python -m pipeline.shift_suite shift_suite.n=20``). A set
 whose generation or evaluation fails (an override simgen does not know yet, say) is
 reported as failed with the error, and the other sets still run.
 """
@@ -98,7 +98,7 @@ def shift_sets_from_config(node: Mapping[str, Any]) -> list[ShiftSet]:
 
 def run_generation(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str]) -> tuple[Path, float]:
     """simgen for one set, with its error output kept for the report when it fails."""
-    from training.demo import generate
+    from pipeline.demo import generate
 
     return generate(out, n, seed, workers, overrides, capture_errors=True)
 
@@ -266,15 +266,15 @@ def run_suite(cfg: DictConfig, detector: Any, threshold: float, roots: Mapping[s
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
-    """``python -m training.shift_suite``: the suite on the model ``make demo`` trained
+    """``python -m pipeline.shift_suite``: the suite on the model ``make demo`` trained
     (``out``/train/last.pt), with the demo's threshold rule (best F1 on training images)."""
-    from training.demo import calibrate_threshold
+    from pipeline.demo import calibrate_threshold
     from training.inference import GraspPointDetector
 
     out = Path(cfg.out)
     checkpoint = out / "train" / "last.pt"
     if not checkpoint.is_file():
-        raise FileNotFoundError(f"{checkpoint}: no demo model; run `make demo` (or python -m training.demo) first")
+        raise FileNotFoundError(f"{checkpoint}: no demo model; run `make demo` (or python -m pipeline.demo) first")
     train_root, test_root = out / "data" / "train", out / "data" / "test"
     detector = GraspPointDetector.from_checkpoint(checkpoint)
     threshold, _ = calibrate_threshold(detector, train_root, int(cfg.calibration_images),

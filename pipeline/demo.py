@@ -1,4 +1,4 @@
-"""``make demo`` / ``python -m training.demo``: the whole loop on a CPU, end to end.
+"""``make demo`` / ``python -m pipeline.demo``: the whole loop on a CPU, end to end.
 
 1. Generate a small synthetic training set with simgen (training textures, simgen's
    default robot-like camera: 1:1, 4:3 and 16:9 frames at one short side) and a held-out
@@ -9,7 +9,7 @@
    the held-out set with the evaluation package (whole frames), and write
    runs/demo/report.md with the metrics table, the breakdowns (by ViCoS configuration
    class and by simgen tag), the PR curve and an overlay gallery.
-4. Run the shift suite (training.shift_suite): held-out sets that each move one axis
+4. Run the shift suite (pipeline.shift_suite): held-out sets that each move one axis
    away from the training distribution, with their F1 as a ratio of in-distribution F1.
 
 Every step resumes: generation skips finished samples (simgen's own resume), training
@@ -98,8 +98,8 @@ def calibrate_threshold(detector, train_root: Path, images: int,
                         candidate_threshold: float) -> tuple[float, dict[str, Any]]:
     """(threshold, results at it) from the first ``images`` training images: the score of
     the best per-image F1@20px there, so the test sets never choose their own threshold."""
+    from pipeline.shift_suite import detector_dataset_args
     from training.data import TowelDataset
-    from training.shift_suite import detector_dataset_args
 
     calibration = TowelDataset(train_root, split="all", limit=images, with_targets=False,
                                **detector_dataset_args(detector))
@@ -201,7 +201,7 @@ def format_report(sections: dict[str, Any]) -> str:
     lines += ["", f"Training: {sections['train_steps']} steps, {sections['train_minutes']:.1f} min of training "
               f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']} "
               f"(resize `{sections['resize']}`).", "",
-              "Command: `make demo` (= `python -m training.demo`; Hydra overrides as in conf/demo.yaml).", ""]
+              "Command: `make demo` (= `python -m pipeline.demo`; Hydra overrides as in conf/demo.yaml).", ""]
     return "\n".join(lines)
 
 
@@ -244,10 +244,10 @@ def run(cfg: DictConfig) -> dict[str, Any]:
 
     from evaluation.overlays import write_gallery
     from evaluation.plots import plot_pr_curve
+    from pipeline.shift_suite import detector_dataset_args
     from training.checkpoint import load_checkpoint
     from training.data import TowelDataset
     from training.inference import GraspPointDetector
-    from training.shift_suite import detector_dataset_args
     from training.train import run as train_run
 
     torch.set_num_threads(int(cfg.threads))
@@ -283,7 +283,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     shift_lines: list[str] = []
     shift_summary: dict[str, Any] = {}
     if cfg.get("shift_suite") is not None and cfg.shift_suite.get("enabled", True):
-        from training.shift_suite import run_suite
+        from pipeline.shift_suite import run_suite
 
         t = time.monotonic()
         shift_results, shift_lines = run_suite(cfg, detector, threshold, {"train": train_root, "test": test_root},

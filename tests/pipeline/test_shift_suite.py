@@ -12,7 +12,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from pipeline_helpers import CONF
 
-from training.shift_suite import (
+from pipeline.shift_suite import (
     ShiftResult,
     ShiftSet,
     apply_reference,
@@ -74,7 +74,7 @@ def test_a_failing_set_does_not_stop_the_others(tmp_path):
     sets = [ShiftSet("a", overrides=("textures.split=train",)), ShiftSet("b", overrides=("lights=sun",)),
             ShiftSet("c", reuse="test")]
     roots = {"a": tmp_path / "a", "b": tmp_path / "b", "test": tmp_path / "test"}
-    import training.shift_suite as suite
+    import pipeline.shift_suite as suite
 
     original = suite.evaluate_root
     suite.evaluate_root = lambda *args, **kwargs: evaluated
