@@ -39,7 +39,6 @@ class ConfigurationState:
     """Per-corner supports (in corner order) and the class they imply."""
 
     supports: tuple[str, ...]
-    heights_m: tuple[float, ...]          # corner height above the table top
     folds: int
     footprint: float                      # top-view area / flat area
     height_p95_m: float                   # 95th percentile of the vertex heights
@@ -154,5 +153,5 @@ def classify_state(positions: np.ndarray, grid: tuple[int, int], corners: list[i
     p95 = float(np.percentile(positions[:, 2], 95))
     on_table, on_cloth = supports.count("on_table"), supports.count("on_cloth")
     name = classify_configuration(on_table, on_cloth, folds, footprint < CRUMPLED_FOOTPRINT)
-    return ConfigurationState(supports=tuple(supports), heights_m=tuple(float(positions[c, 2]) for c in corners),
-                              folds=int(folds), footprint=footprint, height_p95_m=p95, name=name)
+    return ConfigurationState(supports=tuple(supports), folds=int(folds), footprint=footprint, height_p95_m=p95,
+                              name=name)

@@ -20,6 +20,7 @@ import numpy as np
 
 from simgen.config import CrumpleConfig
 from simgen.crumple import Grasp, Push, air_pushes, fold_action, ground_actions, hang_grasp, initial_pose
+from simgen.primitives import ANCHORED, PLANNERS, anchor
 from simgen.scene import Scene
 
 GRAVITY = 9.81
@@ -170,8 +171,6 @@ class CrumpleSimulation:
         is asked once the last step is done: when it says no (the towel is clearly not
         where the caller wants it), the result is ``abandoned`` without paying for settling.
         """
-        from simgen.primitives import ANCHORED, PLANNERS, anchor
-
         cfg = self.cfg
         record: list[dict] = []
         grasps: list[Grasp] = []
