@@ -20,7 +20,7 @@ import numpy as np
 
 from simgen.config import CrumpleConfig
 from simgen.crumple import Grasp, Push, air_pushes, fold_action, ground_actions, hang_grasp, initial_pose
-from simgen.primitives import ANCHORED, PLANNERS, anchor
+from simgen.primitives import ANCHORED, PLANNERS, TOWARD_TABLE_CENTRE, anchor
 from simgen.scene import Scene
 
 GRAVITY = 9.81
@@ -184,7 +184,7 @@ class CrumpleSimulation:
                 positions = self.cloth.positions(self.data)
                 current: list[Grasp] = []
                 for hand, (name, kwargs) in enumerate(step):
-                    if name == "fold":  # fold towards the table's middle, never over its edge
+                    if name in TOWARD_TABLE_CENTRE:  # e.g. folds: never over the table's edge
                         kwargs = dict(kwargs, toward=np.asarray(self.scene.spec.table_centre_xy))
                     planned, meta = PLANNERS[name](rng, self.cloth, positions, t0 + 0.05 * hand, **kwargs)
                     current += planned

@@ -209,3 +209,5 @@ PLANNERS: dict[str, Planner] = dict(corner_to_cloth=corner_to_cloth, corner_unde
                                     pinch_drop=pinch_drop, push=push, twist=twist)
 #: Primitives that carry part of the towel over the rest, so the rest is held (see :func:`anchor`).
 ANCHORED = frozenset({"corner_to_cloth", "corner_under", "fold"})
+#: Primitives that take ``toward=`` (the table centre, passed by the simulation) to keep cloth on the table.
+TOWARD_TABLE_CENTRE = frozenset({"fold"})
