@@ -10,7 +10,8 @@ the canonical layout). Reported:
 - the rejection rate by reason;
 - throughput with 1 and with 2 worker processes (wall clock, same samples), and the ratio.
 Each worker process builds its sampler and renders one warm-up sample (GL context, shader
-compilation, imports) before the clock starts; samples are handed out one per task. Usage:
+compilation, imports) before the clock starts; samples are handed out one configuration per
+task (its ``views_per_configuration`` views share one simulation, as in the runner). Usage:
     MUJOCO_GL=egl python benchmarks/bench_simgen.py --n 16 [hydra overrides, e.g. preset=fast]
 """
 
@@ -30,12 +31,17 @@ CONF = str(Path(__file__).resolve().parents[1] / "conf")
 MAX_ATTEMPTS = 10
 
 
-def _make_sampler(overrides: list[str]):
+def _compose(overrides: list[str]):
     from hydra import compose, initialize_config_dir
-    from hydra.utils import instantiate
 
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        cfg = compose("generate", overrides=overrides)
+        return compose("generate", overrides=overrides)
+
+
+def _make_sampler(overrides: list[str]):
+    from hydra.utils import instantiate
+
+    cfg = _compose(overrides)
     return instantiate(cfg.sampler), int(cfg.seed)
 
 
@@ -82,13 +88,17 @@ def _one_index(index: int) -> dict:
     return dict(cpu=time.process_time() - cpu0, stages=dict(stages), reasons=reasons, retries=retries, hits=hits)
 
 
-def run_pool(overrides: list[str], indices: list[int], workers: int, out_dir: str) -> dict:
-    """All indices on ``workers`` processes, one index per task (no static load imbalance)."""
+def _one_configuration(indices: list[int]) -> list[dict]:
+    return [_one_index(index) for index in indices]
+
+
+def run_pool(overrides: list[str], groups: list[list[int]], workers: int, out_dir: str) -> dict:
+    """All configurations on ``workers`` processes, one per task (no static load imbalance)."""
     ctx = mp.get_context("spawn")
     with ctx.Pool(workers, initializer=_init_worker, initargs=(overrides, out_dir)) as pool:
         pool.map(_noop, range(workers), chunksize=1)  # wait until every worker is warm
         wall0 = time.perf_counter()
-        results = pool.map(_one_index, indices, chunksize=1)
+        results = [r for group in pool.map(_one_configuration, groups, chunksize=1) for r in group]
         wall = time.perf_counter() - wall0
     stages: dict[str, float] = collections.defaultdict(float)
     reasons: collections.Counter = collections.Counter()
@@ -97,7 +107,7 @@ def run_pool(overrides: list[str], indices: list[int], workers: int, out_dir: st
             stages[k] += v
         reasons.update(r["reasons"])
     return dict(cpu=sum(r["cpu"] for r in results), wall=wall, stages=dict(stages), reasons=dict(reasons),
-                attempts=len(indices) + sum(reasons.values()), samples=len(indices),
+                attempts=len(results) + sum(reasons.values()), samples=len(results),
                 retries=[x for r in results for x in r["retries"]], hits=[x for r in results for x in r["hits"]])
 
 
@@ -107,16 +117,21 @@ def _noop(_: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--n", type=int, default=16, help="samples per configuration")
+    parser.add_argument("--n", type=int, default=16, help="samples (a multiple of views_per_configuration "
+                        "measures whole configurations)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for conf/generate.yaml")
     a = parser.parse_args()
-    indices = list(range(a.n))
+    from simgen.runner import configuration_groups
+
+    views = int(_compose(a.overrides).views_per_configuration)
+    groups = configuration_groups(list(range(a.n)), views)
     with tempfile.TemporaryDirectory() as tmp:
-        one = run_pool(a.overrides, indices, 1, f"{tmp}/w1")
-        many = run_pool(a.overrides, indices, a.workers, f"{tmp}/w{a.workers}")
+        one = run_pool(a.overrides, groups, 1, f"{tmp}/w1")
+        many = run_pool(a.overrides, groups, a.workers, f"{tmp}/w{a.workers}")
     n = one["samples"]
-    print(f"simgen benchmark: {n} samples, overrides={a.overrides or 'defaults'}")
+    print(f"simgen benchmark: {n} samples ({len(groups)} simulated configurations, {views} views each), "
+          f"overrides={a.overrides or 'defaults'}")
     print(f"  CPU per accepted sample (1 process): {one['cpu'] / n:.3f} s   (wall {one['wall'] / n:.3f} s)")
     for stage in ("build", "simulate", "render", "label", "write"):  # primitive/* are parts of simulate
         print(f"    {stage:9s} {one['stages'].get(stage, 0.0) / n:.3f} s")

@@ -16,7 +16,12 @@ defaults:
 n: 8            # number of samples (indices 0 .. n-1)
 out: outputs/synthetic
 seed: 0
-shard: 0        # this process generates indices i with i % num_shards == shard
+# Renders of each simulated towel configuration: view v of configuration c is sample c * V + v.
+# Each view draws its own camera (frame, distance, angle), lights, towel and table textures,
+# hard-negative placement and sensor effects; the physics (the slow part) is shared, as ViCoS
+# photographed each towel configuration under 8 lights. 1: every sample simulated anew.
+views_per_configuration: 4
+shard: 0        # this process generates samples of configurations c with c % num_shards == shard
 num_shards: 1
 workers: 1      # local worker processes
 start: 0        # first sample index (lets several runs extend one dataset)
@@ -34,6 +39,7 @@ sampler:
   textures: ${textures}
   camera: ${camera}
   render: ${render}
+  views_per_configuration: ${views_per_configuration}
 
 hydra:
   output_subdir: null

@@ -7,7 +7,10 @@ for :func:`generate_dataset`. Guarantees, all derived from files on disk:
   shard, a worker or a rerun produces the very same files for index i.
 - Resume: an index whose meta file (written last) or rejection record exists is
   skipped; partial files of an interrupted sample are deleted and regenerated.
-- Shards (``i % num_shards == shard``) can write one folder concurrently: each writes
+- Views: with ``views_per_configuration`` V, samples cV .. cV + V - 1 are views of one
+  simulated configuration c; a worker gets them as one task and a shard owns all of them
+  (c % num_shards == shard), so each configuration is simulated once.
+- Shards (``i % num_shards == shard``, with V = 1) can write one folder concurrently: each writes
   only its own samples and its own summary; the shared annotations.json and
   manifest.json are rebuilt from the meta files under a lock and replaced atomically,
   periodically and at the end, so a killed run leaves a consistent dataset.
@@ -53,14 +56,35 @@ RUN_CONTROL_KEYS = ("n", "out", "shard", "num_shards", "workers", "start", "max_
                     "index_every_s", "progress")
 
 
-def shard_indices(start: int, n: int, shard: int, num_shards: int) -> list[int]:
-    """Indices in [start, start + n) that belong to ``shard`` (i % num_shards == shard)."""
+def shard_of(index: int, num_shards: int, views_per_configuration: int = 1) -> int:
+    """The shard that generates sample ``index``: its configuration (index // views) modulo
+    num_shards, so the views of one simulated configuration never cost two simulations."""
+    return (index // views_per_configuration) % num_shards
+
+
+def shard_indices(start: int, n: int, shard: int, num_shards: int, views_per_configuration: int = 1) -> list[int]:
+    """Indices in [start, start + n) that belong to ``shard`` (see :func:`shard_of`)."""
     if num_shards < 1 or not 0 <= shard < num_shards:
         raise ValueError(f"shard={shard} must lie in [0, num_shards={num_shards})")
     if n < 0 or start < 0:
         raise ValueError(f"n={n} and start={start} must be >= 0")
-    first = start + (shard - start) % num_shards
-    return list(range(first, start + n, num_shards))
+    return [i for i in range(start, start + n) if shard_of(i, num_shards, views_per_configuration) == shard]
+
+
+def configuration_views(sampler_config: dict[str, Any]) -> int:
+    """The sampler's views per simulated configuration (1 when the config does not set it)."""
+    return int(sampler_config.get("views_per_configuration", 1) or 1)
+
+
+def configuration_groups(indices: Sequence[int], views: int) -> list[list[int]]:
+    """``indices`` (ascending) cut into runs of one configuration each: a worker's unit of work."""
+    groups: list[list[int]] = []
+    for index in indices:
+        if groups and groups[-1][-1] // views == index // views:
+            groups[-1].append(index)
+        else:
+            groups.append([index])
+    return groups
 
 
 def produce_sample(sampler: Any, root: Path, index: int, seed: int, max_attempts: int) -> SampleResult:
@@ -114,14 +138,14 @@ def _close_worker_sampler() -> None:
         _worker_sampler = None
 
 
-def _worker_task(task: tuple[dict[str, Any], str, int, int, int]) -> SampleResult:
+def _worker_task(task: tuple[dict[str, Any], str, list[int], int, int]) -> list[SampleResult]:
     global _worker_sampler
-    sampler_config, root, index, seed, max_attempts = task
+    sampler_config, root, indices, seed, max_attempts = task
     if _worker_sampler is None:
         _worker_sampler = build_sampler(sampler_config)
         # Runs when the pool shuts its workers down cleanly (close + join).
         multiprocessing.util.Finalize(None, _close_worker_sampler, exitpriority=10)
-    return produce_sample(_worker_sampler, Path(root), index, seed, max_attempts)
+    return [produce_sample(_worker_sampler, Path(root), index, seed, max_attempts) for index in indices]
 
 
 def build_sampler(sampler_config: dict[str, Any]) -> Any:
@@ -139,11 +163,14 @@ def _results(sampler: Any, sampler_config: dict[str, Any], root: Path, todo: Seq
         for index in todo:
             yield produce_sample(sampler, root, index, seed, max_attempts)
         return
-    tasks = [(sampler_config, str(root), index, seed, max_attempts) for index in todo]
+    # one task per configuration: its views share one simulation in the worker's sampler
+    groups = configuration_groups(todo, configuration_views(sampler_config))
+    tasks = [(sampler_config, str(root), group, seed, max_attempts) for group in groups]
     # spawn: a fork would copy GL/EGL state and MuJoCo threads, which is unsafe.
-    pool = multiprocessing.get_context("spawn").Pool(processes=min(workers, len(todo)))
+    pool = multiprocessing.get_context("spawn").Pool(processes=min(workers, len(tasks)))
     try:
-        yield from pool.imap_unordered(_worker_task, tasks, chunksize=1)
+        for results in pool.imap_unordered(_worker_task, tasks, chunksize=1):
+            yield from results
         pool.close()
     except BaseException:
         pool.terminate()
@@ -170,8 +197,10 @@ def generate_dataset(sampler_config: dict[str, Any], out: str | Path, seed: int,
     base = {**(manifest_base or {}), "seed": seed, "sample_config": sample_config,
             "config_fingerprint": config_fingerprint(sample_config)}
 
+    views = configuration_views(sampler_config)
+
     def owns(i: int) -> bool:
-        return i % num_shards == shard
+        return shard_of(i, num_shards, views) == shard
 
     removed = remove_stale_files(root, owns)
     if removed:
@@ -263,7 +292,8 @@ def run(cfg: Any) -> dict[str, Any]:
 
     # every sampler key is checked here, before the manifest or any sample is written
     TowelSampler(**{k: v for k, v in sampler_config.items() if k != "_target_"}).close()
-    indices = shard_indices(int(cfg.start), int(cfg.n), int(cfg.shard), int(cfg.num_shards))
+    indices = shard_indices(int(cfg.start), int(cfg.n), int(cfg.shard), int(cfg.num_shards),
+                            configuration_views(sampler_config))
     manifest_base = {
         "generator": "simgen",
         "generator_version": GENERATOR_VERSION,

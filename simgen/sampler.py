@@ -9,6 +9,7 @@ Expensive resources (the GL context per resolution) live as long as the sampler.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 from typing import Any
@@ -51,7 +52,15 @@ from simgen.physics import CrumpleSimulation, SimulationResult
 from simgen.recipes import plan_recipe
 from simgen.render import OffscreenRenderer
 from simgen.room import draw_room, place_items, plain_table_meta
-from simgen.scene import CLUTTER_KINDS, TOWEL_INSTANCE, LightParams, Scene, SceneSpec, build_scene
+from simgen.scene import (
+    CLUTTER_KINDS,
+    TOWEL_INSTANCE,
+    LightParams,
+    Scene,
+    SceneSpec,
+    build_scene,
+    copy_settled_state,
+)
 from simgen.textures import SPLITS, TABLE_FAMILIES, TOWEL_FAMILIES, TextureSource
 from simgen.towel_tag import draw_towel_tag
 from simgen.version import GENERATOR_VERSION
@@ -62,6 +71,37 @@ from simgen.version import GENERATOR_VERSION
 _SHADOW_MAP_FIT = 0.7
 
 _STREAMS = ("towel", "textures", "clutter", "lights", "crumple", "camera", "effects", "placement", "room")
+#: What a further view of a simulated configuration draws anew (SeedSequence([seed, configuration,
+#: attempt, view])); view 0 uses the configuration's own streams, so one view per configuration
+#: gives the very samples of a run without views.
+_VIEW_STREAMS = ("textures", "lights", "camera", "effects", "room")
+
+
+class _Laps:
+    """CPU seconds per stage, added up between calls to :meth:`lap`."""
+
+    def __init__(self, timing: dict[str, float]) -> None:
+        self.timing = timing
+        self._clock = time.process_time()
+
+    def lap(self, key: str) -> None:
+        now = time.process_time()
+        self.timing[key] = self.timing.get(key, 0.0) + now - self._clock
+        self._clock = now
+
+
+@dataclasses.dataclass
+class _SettledWorld:
+    """One simulated configuration: its scene after physics (or why it was rejected), kept for its views."""
+
+    key: tuple[int, int, int]        # (seed, configuration, attempt)
+    scene: Scene
+    spec: SceneSpec
+    meta: dict[str, Any]
+    state: ConfigurationState | None
+    streams: dict[str, np.random.Generator]
+    timing: dict[str, float]
+    rejection: str | None
 
 
 class TowelSampler:
@@ -73,7 +113,7 @@ class TowelSampler:
 
     def __init__(self, towel: Any = None, scene: Any = None, crumple: Any = None, lights: Any = None,
                  textures: Any = None, camera: Any = None, render: Any = None,
-                 yaw_range_deg: tuple[float, float] = (0.0, 360.0)) -> None:
+                 yaw_range_deg: tuple[float, float] = (0.0, 360.0), views_per_configuration: int = 1) -> None:
         self.towel = parse_section(TowelConfig, towel, "towel")
         self.scene = parse_section(SceneConfig, scene, "scene")
         self.crumple = parse_section(CrumpleConfig, crumple, "crumple")
@@ -82,6 +122,12 @@ class TowelSampler:
         self.camera = parse_section(CameraConfig, camera, "camera")
         self.render = parse_section(RenderConfig, render, "render")
         self.yaw_range_deg = tuple(float(v) for v in yaw_range_deg)
+        if isinstance(views_per_configuration, bool) or not isinstance(views_per_configuration, int) \
+                or views_per_configuration < 1:
+            raise ConfigError(f"config key 'views_per_configuration' must be an integer >= 1, "
+                              f"got {views_per_configuration!r}")
+        self.views_per_configuration = views_per_configuration
+        self._world: _SettledWorld | None = None
         self._validate()
         try:
             self._class_weights = check_class_weights(self.crumple.target_classes, "crumple.target_classes")
@@ -112,23 +158,51 @@ class TowelSampler:
 
     # ------------------------------------------------------------------ public API
     def generate(self, seed: int, index: int, attempt: int = 0) -> SampleOutcome:
-        """One attempt at sample ``index``; rejected attempts carry a reason, never raise."""
-        streams = self.streams(seed, index, attempt)
-        timing = dict(build=0.0, simulate=0.0, render=0.0, label=0.0)
-        meta: dict[str, Any] = dict(seed=int(seed), index=int(index), attempt=int(attempt),
-                                    generator_version=GENERATOR_VERSION)
-        clock = time.process_time()
+        """One attempt at sample ``index``; rejected attempts carry a reason, never raise.
 
-        def lap(key: str) -> None:
-            nonlocal clock
-            now = time.process_time()
-            timing[key] += now - clock
-            clock = now
+        Sample ``index`` is view ``index % V`` of simulated configuration ``index // V``
+        (V = ``views_per_configuration``). The configuration's physics depends only on
+        (seed, configuration, attempt) and is kept for the next view, so the V views of a
+        configuration cost one simulation; each view draws its own camera, lights, towel and
+        table textures, hard-negative placement and sensor effects.
+        """
+        configuration, view = divmod(int(index), self.views_per_configuration)
+        world, timing = self._settled_world(int(seed), configuration, int(attempt))
+        meta = copy.deepcopy(world.meta)
+        meta.update(index=int(index), views=dict(configuration_index=configuration, view=view,
+                                                 per_configuration=self.views_per_configuration))
+        if world.rejection is not None:
+            return SampleOutcome.rejected(world.rejection, meta, timing)
+        laps = _Laps(timing)
+        if view == 0:
+            scene = world.scene
+            camera_rng, effects_rng = copy.deepcopy(world.streams["camera"]), copy.deepcopy(world.streams["effects"])
+        else:
+            scene, camera_rng, effects_rng = self._view_scene(world, meta, seed, configuration, attempt, view)
+            laps.lap("build")
+        return self._observe(scene, world.state, meta, camera_rng, effects_rng, laps)
+
+    def _settled_world(self, seed: int, configuration: int, attempt: int) -> tuple[_SettledWorld, dict[str, float]]:
+        """The simulated configuration (cached for its other views) and the CPU it cost now."""
+        key = (seed, configuration, attempt)
+        if self._world is not None and self._world.key == key:
+            return self._world, dict(build=0.0, simulate=0.0, render=0.0, label=0.0)
+        self._world = None  # free the previous scene before building the next
+        world = self._simulate(seed, configuration, attempt)
+        self._world = world
+        return world, dict(world.timing)
+
+    def _simulate(self, seed: int, configuration: int, attempt: int) -> _SettledWorld:
+        streams = self.streams(seed, configuration, attempt)
+        laps = _Laps(dict(build=0.0, simulate=0.0, render=0.0, label=0.0))
+        meta: dict[str, Any] = dict(seed=int(seed), index=int(configuration), attempt=int(attempt),
+                                    generator_version=GENERATOR_VERSION)
+        key = (seed, configuration, attempt)
 
         scene_spec, draws = self._draw_scene(streams)
         meta.update(draws)
         scene = build_scene(scene_spec)
-        lap("build")
+        laps.lap("build")
 
         mode_names = sorted(self.crumple.mode_weights)
         weights = np.array([self.crumple.mode_weights[n] for n in mode_names])
@@ -136,21 +210,26 @@ class TowelSampler:
         sim = CrumpleSimulation(scene, self.crumple, self.yaw_range_deg)
         target = None
         if mode == "targeted":
-            target = self.target_class(seed, index)
+            target = self.target_class(seed, configuration)
             result, state, tries = self._run_targeted(sim, streams["crumple"], target)
         else:
             result = sim.run(streams["crumple"], mode)
             state, tries = (self._classify(scene, result.folds) if result.ok else None), []
-        timing.update({f"primitive/{k}": v for k, v in sim.primitive_cpu.items()})
+        laps.timing.update({f"primitive/{k}": v for k, v in sim.primitive_cpu.items()})
         meta["crumple"] = dict(mode=mode, actions=result.actions, start=result.start_pose, folds=result.folds,
                                steps=result.steps, sim_time_s=result.sim_time_s)
         if state is not None:
             meta["configuration"] = dict(state.as_meta(), target=target, retries=max(len(tries) - 1, 0),
                                          tries=tries)
         meta["tags"] = self._tags(meta, mode)
+
+        def world(rejection: str | None = None) -> _SettledWorld:
+            laps.lap("simulate")
+            return _SettledWorld(key=key, scene=scene, spec=scene_spec, meta=meta, state=state, streams=streams,
+                                 timing=laps.timing, rejection=rejection)
+
         if not result.ok:
-            lap("simulate")
-            return SampleOutcome.rejected(result.reason, meta, timing)
+            return world(result.reason)
         if scene_spec.clutter:
             meta["clutter"] = place_clutter(streams["placement"], scene, self.scene.clutter.on_corner_fraction)
             t_placed = float(scene.data.time)
@@ -159,19 +238,51 @@ class TowelSampler:
             meta["crumple"].update(steps=sim.steps, sim_time_s=float(scene.data.time),
                                    clutter_phase_s=float(scene.data.time) - t_placed)
             if reason is not None:
-                lap("simulate")
-                return SampleOutcome.rejected(reason, meta, timing)
+                return world(reason)
             if state is not None:  # objects dropped on the towel may have moved it: label the final state
                 state = self._classify(scene, result.folds)
                 meta["configuration"].update(state.as_meta())
                 meta["tags"]["configuration"] = state.name
         if scene_spec.room is not None:  # static hard negatives on free table, once everything has settled
-            meta["scene"]["hard_negatives"] = place_items(streams["room"], scene, self.scene.room.hard_negatives)
-            meta["tags"]["hard_negatives"] = str(sum(h["placed"] for h in meta["scene"]["hard_negatives"]))
-        lap("simulate")
+            self._place_hard_negatives(streams["room"], scene, meta)
+        return world()
 
-        intr = scene_spec.intrinsics
-        pose, draw = draw_pose(streams["camera"], scene.cloth.positions(scene.data), intr, self.camera)
+    def _view_scene(self, world: _SettledWorld, meta: dict, seed: int, configuration: int, attempt: int,
+                    view: int) -> tuple[Scene, np.random.Generator, np.random.Generator]:
+        """The settled configuration in a scene of its own with this view's textures, lights,
+        frame and hard negatives (a recompile with the same bodies, then the state copied)."""
+        children = np.random.SeedSequence([seed, configuration, attempt, view]).spawn(len(_VIEW_STREAMS))
+        rng = {name: np.random.default_rng(child) for name, child in zip(_VIEW_STREAMS, children)}
+        towel_family, towel_tex, towel_details = self.texture_source.towel_with_details(
+            rng["textures"], world.spec.towel.size_m)
+        table_family, table_tex = self.texture_source.table(rng["textures"])
+        repeat = float(rng["textures"].uniform(0.25, 0.8))
+        lights, light_meta = self._draw_lights(rng["lights"])
+        intrinsics, camera_model = draw_intrinsics(rng["camera"], self.camera)
+        spec = dataclasses.replace(world.spec, towel_texture=towel_tex, table_texture=table_tex,
+                                   table_texture_repeat_m=repeat, lights=lights, ambient=light_meta["ambient"],
+                                   headlight=light_meta["headlight"], intrinsics=intrinsics)
+        meta["textures"].update(towel=towel_family, table=table_family, table_repeat_m=repeat,
+                                towel_details=towel_details)
+        meta["lights"] = light_meta
+        meta["camera"] = dict(intrinsics=intrinsics.as_meta(), draw=camera_model)
+        tags = self._tags(meta, meta["crumple"]["mode"])
+        meta["tags"] = {**meta["tags"], **{k: v for k, v in tags.items() if k != "configuration"}}
+        scene = build_scene(spec)
+        copy_settled_state(world.scene, scene)
+        if spec.room is not None:
+            self._place_hard_negatives(rng["room"], scene, meta)
+        return scene, rng["camera"], rng["effects"]
+
+    def _place_hard_negatives(self, rng: np.random.Generator, scene: Scene, meta: dict) -> None:
+        meta["scene"]["hard_negatives"] = place_items(rng, scene, self.scene.room.hard_negatives)
+        meta["tags"]["hard_negatives"] = str(sum(h["placed"] for h in meta["scene"]["hard_negatives"]))
+
+    def _observe(self, scene: Scene, state: ConfigurationState | None, meta: dict, camera_rng: np.random.Generator,
+                 effects_rng: np.random.Generator, laps: _Laps) -> SampleOutcome:
+        """Frame the settled towel, render, label and add sensor effects."""
+        intr = scene.spec.intrinsics
+        pose, draw = draw_pose(camera_rng, scene.cloth.positions(scene.data), intr, self.camera)
         rgb, depth, instance = self.render_view(scene, pose)
         meta["camera"]["pose"] = pose.as_meta()
         meta["camera"]["draw"].update(draw)
@@ -180,10 +291,10 @@ class TowelSampler:
                               shadow_scale=float(scene.model.vis.map.shadowscale),
                               shadow_size=int(scene.model.vis.quality.shadowsize))
         meta["tags"].update(self._camera_tags(meta["camera"]["draw"]))
-        lap("render")
+        laps.lap("render")
         towel_mask = instance == TOWEL_INSTANCE
         if int(towel_mask.sum()) < self.render.min_towel_pixels * intr.width * intr.height / 512 ** 2:
-            return SampleOutcome.rejected("no_towel_in_view", meta, timing)
+            return SampleOutcome.rejected("no_towel_in_view", meta, laps.timing)
 
         labels = self.label(scene, pose, depth, instance)
         if state is not None:
@@ -193,16 +304,17 @@ class TowelSampler:
         meta["num_visible_corners"] = int(len(points))
         meta["towel_pixels"] = int(towel_mask.sum())
         meta["tags"]["visible_corners"] = str(len(points))
-        lap("label")
+        laps.lap("label")
 
-        rgb_out, effects = apply_camera_effects(rgb, streams["effects"], self.render.effects)
-        depth_out = kinect_v2_depth(depth, streams["effects"]) if self.render.depth_noise == "kinect_v2" else depth
+        rgb_out, effects = apply_camera_effects(rgb, effects_rng, self.render.effects)
+        depth_out = kinect_v2_depth(depth, effects_rng) if self.render.depth_noise == "kinect_v2" else depth
         meta["sensor"] = dict(camera_effects=effects, depth_noise=self.render.depth_noise)
-        lap("render")
+        laps.lap("render")
         return SampleOutcome(accepted=True, rgb=rgb_out, depth_m=depth_out, towel_mask=towel_mask,
-                             instance_mask=instance, points=points, meta=meta, timing=timing)
+                             instance_mask=instance, points=points, meta=meta, timing=laps.timing)
 
     def close(self) -> None:
+        self._world = None
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()

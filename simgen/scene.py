@@ -329,6 +329,21 @@ def build_scene(s: SceneSpec) -> Scene:
     return Scene(model, s)
 
 
+def copy_settled_state(source: Scene, target: Scene) -> None:
+    """Give ``target`` the physical state of ``source``, a scene built from the same towel,
+    clutter and room (it may differ in textures, lights and frame): MuJoCo's integration
+    state with plastic strain, and which clutter objects are active (weightless when parked)."""
+    what = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_PLASTIC
+    size = mujoco.mj_stateSize(source.model, what)
+    if size != mujoco.mj_stateSize(target.model, what) or source.model.nbody != target.model.nbody:
+        raise ValueError("copy_settled_state needs two scenes with the same bodies and degrees of freedom")
+    state = np.empty(size)
+    mujoco.mj_getState(source.model, source.data, state, what)
+    mujoco.mj_setState(target.model, target.data, state, what)
+    target.model.body_gravcomp[:] = source.model.body_gravcomp
+    mujoco.mj_forward(target.model, target.data)
+
+
 def _add_clutter(spec: mujoco.MjSpec, k: int, obj: ClutterObject, p: PhysicsConfig) -> None:
     name = f"clutter_{k}"
     _material(spec, f"{name}_mat", obj.texture, specular=0.3, shininess=0.4)
@@ -353,4 +368,5 @@ def _add_clutter(spec: mujoco.MjSpec, k: int, obj: ClutterObject, p: PhysicsConf
     body.add_geom(type=gtype, size=size, **common)
 
 
-__all__ = ["CLUTTER_KINDS", "ClutterObject", "LightParams", "Scene", "SceneSpec", "TOWEL_NAME", "build_scene"]
+__all__ = ["CLUTTER_KINDS", "ClutterObject", "LightParams", "Scene", "SceneSpec", "TOWEL_NAME", "build_scene",
+           "copy_settled_state"]

@@ -65,14 +65,15 @@ def test_submitit_local_multirun_then_finalize_and_card(tmp_path):
     out = tmp_path / "ds"
     sweep = subprocess.run(
         [sys.executable, "-m", "simgen", "-m", "hydra/launcher=submitit_local", "shard=range(0,2)", "num_shards=2",
-         "n=2", *TINY, f"out={out}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
+         "n=4", "views_per_configuration=2", *TINY, f"out={out}", f"hydra.sweep.dir={tmp_path / 'sweep'}",
          "hydra.launcher.timeout_min=5"],
         cwd=REPO, env=_env(), capture_output=True, text=True, timeout=240)
     assert sweep.returncode == 0, sweep.stdout[-2000:] + sweep.stderr[-3000:]
     summaries = sorted((out / "summaries").glob("shard-*-of-00002.json"))
     assert len(summaries) == 2
     runs = [json.loads(p.read_text())["runs"][-1] for p in summaries]
-    assert all(r["status"] == "complete" and r["planned"] == 1 for r in runs)
+    # each shard owns one configuration and both of its views
+    assert all(r["status"] == "complete" and r["planned"] == 2 for r in runs)
 
     final = subprocess.run([sys.executable, "-m", "simgen.finalize", str(out)], cwd=REPO, env=_env(),
                            capture_output=True, text=True, timeout=60)
