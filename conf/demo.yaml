@@ -18,15 +18,15 @@ generation:
   # stay exact) rejected 27 % of attempts instead of 68 % in a v1 trial, about 3x faster.
   common_overrides: [camera.short_side=256, preset=fast, crumple.settle.speed_threshold_m_s=0.12,
                      crumple.settle.max_time_s=6]
-  # Sized to the 30-minute budget: a simgen 2.1 sample costs ~1.7 s of CPU with these
-  # overrides (2.0: ~2.2 s; v1: 0.8 s), so the 600 + 100 + 240 (shift suite) images take
-  # ~14 min on 2 workers, training ~10.5 min.
+  # Sized to the 30-minute budget. simgen's default 4 views per simulated configuration make a
+  # sample ~0.55 s of CPU with these overrides (one view each: ~1.7 s), so the 1000 + 100 +
+  # 300 (shift suite) images take ~6.5 min on 2 workers, and training gets ~16 min.
   train:
-    n: 600
+    n: 1000
     seed: 1
     overrides: [textures.split=train]
   test:
-    n: 100
+    n: 160   # 40 simulated towels
     seed: 2
     overrides: [textures.split=test]   # texture parameters never used in training
 
@@ -45,7 +45,7 @@ report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the rep
 # the demo's test set instead of generating another. Rerun alone: python -m pipeline.shift_suite
 shift_suite:
   enabled: true
-  n: 40                  # images per generated set (~55 s of simgen each on 2 workers; 60 would add ~3 min)
+  n: 60                  # images per generated set: 15 simulated towels, 4 views each (~20 s of simgen on 2 workers)
   reference: in_distribution
   target_ratio: 0.9      # a set passes when its F1@20 is at least this fraction of the reference's
   sets:

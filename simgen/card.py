@@ -361,7 +361,8 @@ def render_markdown(summaries: Sequence[dict[str, Any]], plots: dict[str, str | 
                        ("visible corners per image (mean)", "corners_per_image_mean"),
                        ("towel area, median [px]", "towel_area_px_median"),
                        ("towel area, median [fraction of image]", "towel_area_fraction_median"),
-                       ("images with meta (synthetic)", "images_with_meta")):
+                       ("images with meta (synthetic)", "images_with_meta"),
+                       ("simulated towels (views of one share it)", "simulated_configurations")):
         values = []
         for s in summaries:
             v = s[key]

@@ -109,6 +109,8 @@ class DatasetStats:
     configuration_targeted: Counter = field(default_factory=Counter)  # target -> samples aiming at it
     configuration_reached: Counter = field(default_factory=Counter)  # target -> samples whose class == target
     retries: list[int] = field(default_factory=list)  # meta["configuration"]["retries"]
+    # (seed, configuration index) of every sample with meta: views of one simulated towel share it
+    simulated_configurations: set = field(default_factory=set)
 
     def configuration_summary(self) -> dict[str, Any] | None:
         """Class distribution with its checks, and reached-vs-targeted; None without meta."""
@@ -148,6 +150,7 @@ class DatasetStats:
             "images": self.num_images,
             "images_read": self.images_read,
             "images_with_meta": self.images_with_meta,
+            "simulated_configurations": len(self.simulated_configurations),
             "image_sizes": dict(self.image_sizes.most_common()),
             "visible_corners": int(corners.sum()) if corners.size else 0,
             "corners_per_image_mean": float(corners.mean()) if corners.size else 0.0,
@@ -204,6 +207,8 @@ def collect_stats(dataset: Dataset, name: str, max_images: int | None = None) ->
         meta = sample.load_meta()
         if meta and meta.get("corners"):
             stats.images_with_meta += 1
+            views = meta.get("views") or {}
+            stats.simulated_configurations.add((meta.get("seed"), views.get("configuration_index", meta.get("index"))))
             for corner in meta["corners"]:
                 visible = corner.get("visible", False)
                 stats.corner_status["visible" if visible else str(corner.get("hidden_reason") or "hidden")] += 1

@@ -24,14 +24,14 @@ optim:
   optimizer:
     lr: 5.0e-4
 trainer:
-  # Sized so the poly schedule runs to its end inside the budget (~0.42 s per batch of 4 with
-  # 2 threads and channels_last: 10 epochs of the demo's 600 v2 images are 1500 steps,
-  # ~10.5 min): a run cut off by max_minutes would stop with the learning rate still high.
-  # simgen v2 samples cost ~2x v1's, so the demo trains on fewer images than v1's 1000 to
-  # stay inside 30 minutes in all.
-  epochs: 10
+  # Sized so the poly schedule runs to its end inside the budget (~0.43 s per batch of 4 with
+  # 2 threads and channels_last: 9 epochs of the demo's 1000 images are 2250 steps, ~16 min):
+  # a run cut off by max_minutes would stop with the learning rate still high. The demo's
+  # 600 images of simgen 2.1 (one view per configuration) trained 1500 steps: F1@20 47.8 on
+  # test, 57.4 on its own training images, i.e. it underfitted.
+  epochs: 9
   num_workers: 1
-  max_minutes: 13
+  max_minutes: 19
   eval_size: null
   checkpoint_every_steps: 200
   image_log_every_steps: 200
