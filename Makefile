@@ -12,7 +12,7 @@ STANDIN ?= data/standin
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: setup system-deps test lint wheel-check demo compare train-locnet bench reproduce-table2 reproduce-table3 reproduce-table4 standin clean-venv
+.PHONY: setup system-deps test lint wheel-check demo detectors compare train-locnet bench reproduce-table2 reproduce-table3 reproduce-table4 standin clean-venv
 
 setup: system-deps $(STAMP)
 
@@ -43,6 +43,12 @@ wheel-check: setup
 # The main job: simulate a small synthetic set, train, evaluate on unseen textures, report.
 demo: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.demo
+
+# The shipped detectors (assets/detector_{rgbd,rgb}_v1.*, assets/detectors.json): the demo's loop on
+# 3000 images, then the release (conf/release_detector.yaml, docs/model_card.md; ~80 min on 2 cores).
+detectors: setup
+	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgbd
+	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgb
 
 # Every method (CeDiRNet-3DoF, heatmaps, CenterNet, Faster R-CNN) on the demo's data, same recipe,
 # backbone and budget each, same evaluator: runs/compare/compare.md (conf/compare.yaml; ~35 min).

@@ -7,6 +7,7 @@ defaults:
   - _self_
 
 out: runs/demo
+data_root: ${out}/data   # generated sets: train/, test/, shift/<set>/ (detector builds share one)
 threads: 2                  # torch threads; the one data worker needs ~10 % of a core (channels_last training: 2.1x one thread)
 
 generation:

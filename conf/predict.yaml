@@ -1,10 +1,12 @@
-# python -m training.predict checkpoint=runs/<run>/best.pt input=IMAGE_FOLDER_OR_DATASET out=DIR
+# python -m training.predict input=IMAGE_FILE_FOLDER_OR_DATASET [checkpoint=runs/<run>/best.pt] [out=DIR]
 # input: a canonical dataset (annotations.json; depth is read from its depth/ folders) or
 # any folder of .jpg/.png images (depth, when the model needs it, from depth/<stem>.npy
 # beside rgb/, or <stem>.npy next to the image).
-checkpoint: ???
+# pretrained: a shipped detector (docs/model_card.md), RGB-D when every image has depth, else RGB;
+# pretrained:rgb or pretrained:rgbd to choose; or a checkpoint file of your own run
+checkpoint: pretrained
 input: ???
-out: ???
+out: predictions   # predictions.json and overlays/ land here
 split: null                # for a dataset input: a conf/split name (test, novel_cloth, ...)
 device: cpu
 backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)

@@ -1,7 +1,9 @@
-# python -m training.web checkpoint=runs/<run>/best.pt [port=8080] [intrinsics=realsense]
+# python -m training.web [checkpoint=runs/<run>/best.pt] [port=8080] [intrinsics=realsense]
 # A web page around GraspPointDetector (training/web.py): drop a photo (and its depth), see
 # the detections and approach arrows, download the predictions JSON. Needs the web extra.
-checkpoint: ???
+# pretrained: the shipped detectors (RGB-D when a depth is uploaded, else RGB); pretrained:rgb or
+# pretrained:rgbd for one of them; or a checkpoint file of your own run
+checkpoint: pretrained
 host: 127.0.0.1            # 0.0.0.0 to serve other machines of the network
 port: 8080                 # 1-65535
 device: cpu

@@ -406,7 +406,7 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
         raise InputError(f"demo_overrides: {one_line(err)}") from None
     except InputError as err:
         raise InputError(f"demo_overrides: {err}") from None
-    train_root = Path(demo_cfg.out) / "data" / "train"
+    train_root = Path(demo_cfg.data_root) / "train"
     for method in methods:
         spec = RunSpec(method, int(seeds[0]), out / "runs" / f"{method}_seed{int(seeds[0])}")
         epochs = None if cfg.epochs == "auto" else int(cfg.epochs)

@@ -37,13 +37,13 @@ from pipeline.stages import calibrate_threshold, detector_dataset_args, evaluate
 
 def generate_sets(cfg: DictConfig) -> tuple[Path, Path, float]:
     """The demo's training and held-out test sets (conf/demo.yaml ``generation``) under
-    ``cfg.out``/data/{train,test}: generated, resumed, or skipped when already finished.
+    ``cfg.data_root``/{train,test}: generated, resumed, or skipped when already finished.
     Returns (train root, test root, wall seconds generation took when it ran). The
     method comparison (pipeline.compare) reuses the same sets through this function."""
-    out, gen = Path(cfg.out), cfg.generation
-    train_root, train_seconds = generate(out / "data" / "train", int(gen.train.n), int(gen.train.seed),
+    data, gen = Path(cfg.data_root), cfg.generation
+    train_root, train_seconds = generate(data / "train", int(gen.train.n), int(gen.train.seed),
                                          int(gen.workers), [*gen.common_overrides, *gen.train.overrides])
-    test_root, test_seconds = generate(out / "data" / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
+    test_root, test_seconds = generate(data / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
                                        [*gen.common_overrides, *gen.test.overrides])
     return train_root, test_root, train_seconds + test_seconds
 
@@ -179,7 +179,7 @@ def check_inputs(cfg: DictConfig) -> None:
         check_integer(f"generation.{split}.seed", gen[split].seed, 0)
     check_integer("threads", cfg.threads, 1)
     check_integer("calibration_images", cfg.calibration_images, 1)
-    overrides = [*cfg.train_overrides, f"synthetic_root={out / 'data' / 'train'}", f"run_dir={out / 'train'}"]
+    overrides = [*cfg.train_overrides, f"synthetic_root={Path(cfg.data_root) / 'train'}", f"run_dir={out / 'train'}"]
     try:
         train_cfg = compose(config_name="train", overrides=overrides)
     except HydraException as err:

@@ -250,7 +250,7 @@ def run_suite(cfg: DictConfig, detector: Any, threshold: float, roots: Mapping[s
     node = OmegaConf.to_container(cfg.shift_suite, resolve=True)
     sets = shift_sets_from_config(node)
     out = Path(cfg.out)
-    all_roots = {**roots, **{s.name: out / "data" / "shift" / s.name for s in sets if s.reuse is None}}
+    all_roots = {**roots, **{s.name: Path(cfg.data_root) / "shift" / s.name for s in sets if s.reuse is None}}
     reference, target = node.get("reference"), float(node.get("target_ratio", 0.9))
     common = list(cfg.generation.common_overrides)
     demo_sets = {name: list(cfg.generation[name].overrides) for name in roots if name in cfg.generation}
@@ -271,7 +271,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     if not checkpoint.is_file():
         raise InputError(f"out={cfg.out}: no demo model at {checkpoint}; run make demo (or python -m pipeline.demo "
                          f"out={cfg.out}) first")
-    train_root, test_root = out / "data" / "train", out / "data" / "test"
+    train_root, test_root = Path(cfg.data_root) / "train", Path(cfg.data_root) / "test"
     if not train_root.is_dir():
         raise InputError(f"out={cfg.out}: the demo's training set {train_root} is not there (threshold calibration "
                          "needs it)")

@@ -13,7 +13,8 @@
    clean, the packages the extra must not pull in absent, and the commands run from a working
    directory outside the repository:
    deploy: ``towelgrasp-predict`` on a toy dataset with an untrained tiny model and the shipped
-           LocNet, ONNX export, the ONNX backend, a missing key as one line with exit 2, and
+           LocNet, ONNX export, the ONNX backend, ``towelgrasp-predict input=photo.jpg`` with the
+           shipped RGB detector, a missing input as one line with exit 2, and
            ``python -m training.predict`` with overrides;
    sim:    ``towelgrasp-generate n=1`` (MuJoCo, no torch) and ``towelgrasp-validate``.
 Exit status 0 when everything holds; each failure is printed with the command's output.
@@ -38,7 +39,7 @@ import tomllib
 
 REPO = Path(__file__).resolve().parents[1]
 CODE_PACKAGES = ("dataset_contract", "simgen", "training", "evaluation", "pipeline")
-RESOURCES = {"conf": ("towelgrasp_conf", ("*.yaml",)), "assets": ("towelgrasp_assets", ("*.pt", "*.json"))}
+RESOURCES = {"conf": ("towelgrasp_conf", ("*.yaml",)), "assets": ("towelgrasp_assets", ("*.pt", "*.json", "*.onnx"))}
 #: What an extra must not install (the point of having extras).
 FORBIDDEN = {
     "deploy": ("mujoco", "numba", "submitit", "trimesh"),
@@ -189,12 +190,19 @@ def smoke_deploy(python: Path, cwd: Path) -> None:
         predictions = json.loads((cwd / out / "predictions.json").read_text())
         if len(predictions.get("images", {})) != 3:
             raise CheckFailed(f"{out}/predictions.json does not hold the 3 toy images: {str(predictions)[:300]}")
-    bad = subprocess.run([str(bin_dir / "towelgrasp-predict"), "input=toy", "out=o"], cwd=cwd, capture_output=True,
-                         text=True, timeout=300)
+    # the target: a plain photo and nothing else gives detections from a shipped detector
+    photo = cwd / "photo.jpg"  # alone, without a depth file beside it
+    shutil.copyfile(next((cwd / "toy").rglob("*.jpg")), photo)
+    out, _ = run([str(bin_dir / "towelgrasp-predict"), "input=photo.jpg", "out=pred_default"], cwd,
+                 "towelgrasp-predict input=PHOTO (the shipped RGB detector by default)")
+    if "shipped detector 'rgb'" not in out or "detection(s)" not in out:
+        raise CheckFailed(f"towelgrasp-predict input=PHOTO printed no detections of the shipped detector:\n{out}")
+    bad = subprocess.run([str(bin_dir / "towelgrasp-predict"), "input=missing.jpg", "out=o"], cwd=cwd,
+                         capture_output=True, text=True, timeout=300)
     if bad.returncode != 2 or not bad.stderr.startswith("predict: error:") or len(bad.stderr.splitlines()) != 1:
-        raise CheckFailed(f"towelgrasp-predict without checkpoint= should be one line and exit 2: "
+        raise CheckFailed(f"towelgrasp-predict input=missing.jpg should be one line and exit 2: "
                           f"exit {bad.returncode}, stderr {bad.stderr[-2000:]!r}")
-    print("  ok  towelgrasp-predict reports a missing key in one line, exit 2", flush=True)
+    print("  ok  towelgrasp-predict reports a missing input in one line, exit 2", flush=True)
     out, _ = run([str(python), "-m", "training.predict", "--cfg", "job", "checkpoint=tiny.pt", "input=toy",
                   "out=o", "device=cpu"], cwd, "python -m training.predict takes overrides")
     if "checkpoint: tiny.pt" not in out:

@@ -14,14 +14,15 @@ APPS = {  # module -> the start of its description
     "simgen.vicos_standin": "python -m simgen.vicos_standin: write a small simgen set in the ViCoS",
     "evaluation": "python -m evaluation: score a predictions file",
     "training": "python -m training: train a corner detector",
-    "training.predict": "python -m training.predict: run a trained detector",
+    "training.predict": "python -m training.predict: run a detector over a single image",
     "training.export_onnx": "python -m training.export_onnx: export a checkpoint's network",
-    "training.web": "python -m training.web: serve a web page around a trained detector",
+    "training.web": "python -m training.web: serve a web page around a detector",
     "training.localization.locnet_train": "python -m training.localization.locnet_train (make train-locnet)",
     "pipeline.compare": "python -m pipeline.compare (make compare): the methods side by side on the CPU",
     "pipeline.demo": "python -m pipeline.demo (make demo): the whole loop on a CPU",
     "pipeline.shift_suite": "python -m pipeline.shift_suite: score the demo's trained model",
     "pipeline.reproduce": "python -m pipeline.reproduce (make reproduce-table2|3|4)",
+    "pipeline.release_detector": "python -m pipeline.release_detector (make detectors): build a detector",
 }
 
 

@@ -222,7 +222,8 @@ class OnnxDenseRegNet:
 class GraspPointDetector:
     """Detect towel corners (grasp points) and approach angles in RGB or RGB-D images.
 
-    Build it with :meth:`from_checkpoint`; call :meth:`predict` per image.
+    Build it with :meth:`from_pretrained` (a detector towelgrasp ships) or
+    :meth:`from_checkpoint` (a run of your own); call :meth:`predict` per image.
 
     Args:
         model: DenseRegNet in eval mode (ignored with an ONNX ``runner``).
@@ -293,6 +294,21 @@ class GraspPointDetector:
                    depth_encoding=data.get("depth_encoding", "absolute"),
                    resize=data.get("resize", "stretch"),  # older checkpoints: the paper's stretch
                    method=method)
+
+    @classmethod
+    def from_pretrained(cls, name: str = "rgbd", device: str | torch.device = "cpu", backend: str = "torch",
+                        threshold: float | None = None, localizer: str | nn.Module | None = None
+                        ) -> GraspPointDetector:
+        """A detector towelgrasp ships (training.pretrained, docs/model_card.md): "rgbd" takes
+        RGB and depth in millimetres, "rgb" the colour image alone. Its files are checked
+        against the registry's SHA-256 before they are read; ``threshold`` None uses the one
+        picked on its training images."""
+        from training.pretrained import pretrained_checkpoint, pretrained_onnx
+
+        checkpoint = pretrained_checkpoint(name)
+        onnx_path = pretrained_onnx(name) if backend == "onnx" else None
+        return cls.from_checkpoint(checkpoint, device=device, localizer=localizer, threshold=threshold,
+                                   backend=backend, onnx_path=onnx_path)
 
     @staticmethod
     def _baseline_method(config: dict[str, Any]) -> Any:

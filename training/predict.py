@@ -1,6 +1,10 @@
-"""``python -m training.predict checkpoint=... input=... out=...``: run a trained detector
-over a dataset or a folder of images of any size; write a predictions file (the
+"""``python -m training.predict input=... [checkpoint=...] [out=...]``: run a detector over
+one image, a folder of images of any size or a dataset; write a predictions file (the
 evaluation package's format, dataset_contract.predictions) and overlay images.
+
+``checkpoint=pretrained`` (the default) takes a shipped detector (training.pretrained):
+the RGB-D one when every input image has a depth file, else the RGB one;
+``pretrained:rgb`` / ``pretrained:rgbd`` pick one, and a file path runs your own.
 
 ``intrinsics=realsense`` (a conf/camera preset), ``intrinsics=camera.json`` (fx, fy, cx,
 cy) or ``intrinsics=meta`` (each sample's simgen meta file) adds the 3-D grasps
@@ -23,6 +27,7 @@ from dataset_contract.reader import ANNOTATIONS_FILE, annotation_files
 from dataset_contract.resources import config_path
 from training.checkpoint import CheckpointError
 from training.inference import GraspPointDetector
+from training.pretrained import PretrainedError
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 PREDICTIONS_FILE = "predictions.json"
@@ -119,30 +124,88 @@ def predict_images(detector: GraspPointDetector, images: list[InputImage], overl
     return predictions
 
 
+PRETRAINED = "pretrained"
+
+
+def pretrained_name(checkpoint: str, images: list[InputImage] | None) -> str | None:
+    """The shipped detector ``checkpoint`` asks for (None: it is a file). Plain "pretrained"
+    picks the RGB-D detector when every image has depth (and ``images`` is known), else RGB."""
+    text = str(checkpoint)
+    if text != PRETRAINED and not text.startswith(PRETRAINED + ":"):
+        return None
+    if ":" in text:
+        return text.split(":", 1)[1]
+    return "rgbd" if images and all(item.depth_path is not None for item in images) else "rgb"
+
+
+def load_detector(cfg: DictConfig, images: list[InputImage]) -> GraspPointDetector:
+    name = pretrained_name(cfg.checkpoint, images)
+    if name is not None:
+        return GraspPointDetector.from_pretrained(name, device=cfg.device, backend=cfg.backend,
+                                                  threshold=cfg.threshold, localizer=cfg.localizer_kind)
+    return GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer_kind,
+                                              threshold=cfg.threshold, backend=cfg.backend, onnx_path=cfg.onnx_path)
+
+
 def run(cfg: DictConfig) -> Path:
-    detector = GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer_kind,
-                                                  threshold=cfg.threshold, backend=cfg.backend,
-                                                  onnx_path=cfg.onnx_path)
     images = list_inputs(cfg.input, cfg.split)
+    detector = load_detector(cfg, images)
+    name = pretrained_name(cfg.checkpoint, images)
+    if name is not None:
+        print(f"[predict] shipped detector {name!r} (checkpoint=pretrained:{name}; docs/model_card.md)")
     out = Path(cfg.out)
     intrinsics = cfg.get("intrinsics")
     predictions = predict_images(detector, images, out / "overlays" if cfg.overlays else None, int(cfg.max_overlays),
                                  intrinsics=intrinsics)
     path = out / PREDICTIONS_FILE
-    write_predictions(path, predictions, meta={"checkpoint": str(cfg.checkpoint), "input": str(cfg.input),
+    source = f"{PRETRAINED}:{name}" if name is not None else str(cfg.checkpoint)
+    write_predictions(path, predictions, meta={"checkpoint": source, "input": str(cfg.input),
                                                "split": cfg.split, "threshold": detector.threshold,
                                                "backend": cfg.backend, "intrinsics": intrinsics})
+    for line in detection_lines(predictions, PRINTED_IMAGES):
+        print(line)
     print(f"[predict] {len(predictions)} images -> {path}")
     return path
 
 
-USAGE = "python -m training.predict checkpoint=FILE input=IMAGE_OR_FOLDER out=DIR"
+#: Images whose detections are printed (the file holds them all).
+PRINTED_IMAGES = 10
+
+
+def detection_lines(predictions: dict[str, ImagePrediction], limit: int) -> list[str]:
+    """One line per detection of the first ``limit`` images: pixel position, score and the
+    approach angle in degrees (ViCoS convention: the gripper's direction towards the corner)."""
+    lines = []
+    for key in list(predictions)[:limit]:
+        p = predictions[key]
+        lines.append(f"{key}: {len(p.scores)} detection(s)")
+        angles = p.angles if p.angles is not None else [None] * len(p.scores)
+        for (x, y), score, angle in zip(np.asarray(p.points).reshape(-1, 2), p.scores, angles):
+            approach = "" if angle is None else f"  approach {np.degrees(angle):6.1f} deg"
+            lines.append(f"  x {x:7.1f}  y {y:7.1f}  score {score:.2f}{approach}")
+    if len(predictions) > limit:
+        lines.append(f"... and {len(predictions) - limit} more images (all in the predictions file)")
+    return lines
+
+
+USAGE = "python -m training.predict input=IMAGE_OR_FOLDER [checkpoint=pretrained|pretrained:rgb|FILE] [out=DIR]"
 
 
 def check_inputs(cfg: DictConfig) -> None:
     """Raise InputError naming what is missing or points nowhere, before anything is read or written."""
     check_given(cfg, ("checkpoint", "input", "out"), USAGE)
-    if not Path(cfg.checkpoint).is_file():
+    name = pretrained_name(cfg.checkpoint, None)
+    if name is not None:
+        from training.pretrained import NAMES, PretrainedError, entry
+
+        if name not in NAMES:
+            raise InputError(f"checkpoint={cfg.checkpoint}: the shipped detectors are "
+                             f"{', '.join(f'{PRETRAINED}:{n}' for n in NAMES)}")
+        try:
+            entry(name if ":" in str(cfg.checkpoint) else "rgb")
+        except PretrainedError as err:
+            raise InputError(f"checkpoint={cfg.checkpoint}: {err}") from None
+    elif not Path(cfg.checkpoint).is_file():
         raise InputError(f"checkpoint={cfg.checkpoint} is not a file")
     if not Path(cfg.input).exists():
         raise InputError(f"input={cfg.input} not found (an image file, a folder of images or a dataset)")
@@ -159,7 +222,7 @@ def check_inputs(cfg: DictConfig) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="predict")
-@reports("predict", DatasetError, CheckpointError)  # a bad file found while reading: one line naming it
+@reports("predict", DatasetError, CheckpointError, PretrainedError)  # a bad file found while reading: one line
 def main(cfg: DictConfig) -> None:
     check_inputs(cfg)
     run(cfg)

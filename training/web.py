@@ -1,5 +1,5 @@
-"""``python -m training.web checkpoint=runs/demo/train/last.pt``: a small web page around
-:class:`~training.inference.GraspPointDetector`.
+"""``python -m training.web [checkpoint=runs/demo/train/last.pt]``: a small web page around
+:class:`~training.inference.GraspPointDetector` (by default the shipped detectors).
 
 Drop or choose a photo (.jpg/.png) and, optionally, its depth (.npy in mm, or a 16-bit .png
 in mm) and a camera (a conf/camera preset, or fx fy cx cy); the page shows the detections
@@ -19,6 +19,7 @@ import base64
 import io
 import json
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,6 +33,7 @@ from dataset_contract.predictions import predictions_to_json
 from dataset_contract.reader import as_depth_map
 from dataset_contract.resources import config_path
 from training.checkpoint import CheckpointError
+from training.pretrained import PretrainedError
 
 #: Names the camera selector offers besides the conf/camera presets.
 NO_CAMERA = "none (2-D only)"
@@ -121,7 +123,8 @@ def analyse(detector: Any, image_bytes: bytes, image_name: str = "photo.png", de
             depth_name: str | None = None, intrinsics: Any = None, checkpoint: str | None = None) -> Analysis:
     """Run ``detector`` on an uploaded photo (and depth): the overlay, the predictions JSON
     and a row per detection. ``intrinsics`` (as GraspPointDetector.predict takes them) adds
-    the 3-D grasps; it needs the depth."""
+    the 3-D grasps; it needs the depth. ``detector`` may map "rgb"/"rgbd" to the shipped
+    detectors: the RGB-D one runs when the depth was given."""
     from PIL import Image
 
     from dataset_contract.overlays import draw_overlay
@@ -133,6 +136,9 @@ def analyse(detector: Any, image_bytes: bytes, image_name: str = "photo.png", de
         if depth.shape != rgb.shape[:2]:
             raise DatasetError(depth_name or "depth", f"depth is {depth.shape[1]}x{depth.shape[0]} but the photo is "
                                                       f"{rgb.shape[1]}x{rgb.shape[0]}")
+    if isinstance(detector, Mapping):
+        name = "rgbd" if depth is not None and "rgbd" in detector else "rgb"
+        detector, checkpoint = detector[name], f"pretrained:{name}"
     if detector.channels == "rgbd" and depth is None:
         raise DatasetError(image_name, "this model was trained on RGB-D: add the photo's depth "
                                        "(.npy or 16-bit .png, mm)")
@@ -165,7 +171,7 @@ def analyse(detector: Any, image_bytes: bytes, image_name: str = "photo.png", de
             row["from"] = entry["point_source"][k]
         rows.append(row)
     message = f"{len(detections)} detection{'s' if len(detections) != 1 else ''} " \
-              f"(threshold {detector.threshold:.2f}) in {rgb.shape[1]}x{rgb.shape[0]}{note}"
+              f"(threshold {detector.threshold:.2f}, {checkpoint or 'model'}) in {rgb.shape[1]}x{rgb.shape[0]}{note}"
     return Analysis(overlay_png=buffer.getvalue(), predictions=predictions, rows=rows, message=message)
 
 
@@ -246,14 +252,43 @@ def serve(detector: Any, host: str = "127.0.0.1", port: int = 8080, checkpoint: 
            show_welcome_message=True, favicon="🧺")
 
 
-USAGE = "python -m training.web checkpoint=FILE [port=8080] [host=127.0.0.1] [intrinsics=realsense]"
+USAGE = "python -m training.web [checkpoint=pretrained|FILE] [port=8080] [host=127.0.0.1] [intrinsics=realsense]"
+PRETRAINED = "pretrained"
+
+
+def load_detectors(cfg: DictConfig) -> Any:
+    """The page's detector: a run's checkpoint, one shipped detector (``pretrained:rgb``), or,
+    for plain ``pretrained``, every shipped one by channels (RGB-D when a depth is uploaded)."""
+    from training.inference import GraspPointDetector
+    from training.pretrained import read_registry
+
+    options = dict(device=cfg.device, localizer=cfg.localizer_kind, threshold=cfg.threshold, backend=cfg.backend)
+    text = str(cfg.checkpoint)
+    if text == PRETRAINED:
+        return {name: GraspPointDetector.from_pretrained(name, **options) for name in sorted(read_registry())}
+    if text.startswith(PRETRAINED + ":"):
+        return GraspPointDetector.from_pretrained(text.split(":", 1)[1], **options)
+    return GraspPointDetector.from_checkpoint(cfg.checkpoint, onnx_path=cfg.onnx_path, **options)
 
 
 def check_inputs(cfg: DictConfig) -> None:
     """Raise InputError naming the key that is missing or out of range, before the model is
     loaded or a server started."""
     check_given(cfg, ("checkpoint",), USAGE)
-    check_file("checkpoint", cfg.checkpoint, "checkpoint file")
+    text = str(cfg.checkpoint)
+    if text == PRETRAINED or text.startswith(PRETRAINED + ":"):
+        from training.pretrained import entry, read_registry
+
+        try:
+            shipped = read_registry()
+            if text != PRETRAINED:
+                entry(text.split(":", 1)[1])
+            elif "rgb" not in shipped:
+                raise PretrainedError("no shipped RGB detector in this installation; pass checkpoint=FILE")
+        except PretrainedError as err:
+            raise InputError(f"checkpoint={text}: {err}") from None
+    else:
+        check_file("checkpoint", cfg.checkpoint, "checkpoint file")
     port = cfg.port
     if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
         raise InputError(f"port must be an integer 1-65535, got {port!r}")
@@ -278,16 +313,11 @@ def check_inputs(cfg: DictConfig) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="web")
-@reports("web", CheckpointError)  # a corrupt or foreign checkpoint: one line naming the file
+@reports("web", CheckpointError, PretrainedError)  # a corrupt or foreign checkpoint: one line naming the file
 def main(cfg: DictConfig) -> None:
     check_inputs(cfg)
-    from training.inference import GraspPointDetector
-
-    detector = GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer_kind,
-                                                  threshold=cfg.threshold, backend=cfg.backend,
-                                                  onnx_path=cfg.onnx_path)
-    serve(detector, host=cfg.host, port=cfg.port, checkpoint=str(cfg.checkpoint), default_camera=cfg.intrinsics,
-          title=cfg.title, max_upload_mb=cfg.max_upload_mb)
+    serve(load_detectors(cfg), host=cfg.host, port=cfg.port, checkpoint=str(cfg.checkpoint),
+          default_camera=cfg.intrinsics, title=cfg.title, max_upload_mb=cfg.max_upload_mb)
 
 
 def cli() -> None:

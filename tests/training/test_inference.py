@@ -222,7 +222,7 @@ def test_predict_cli_refuses_missing_inputs_in_one_line(tmp_path):
     import subprocess
     import sys
 
-    for args, named in (([], "'checkpoint', 'input', 'out'"),
+    for args, named in (([], "'input'"), (["checkpoint=pretrained:rgbx", f"input={tmp_path}"], "shipped detectors are"),
                         ([f"checkpoint={tmp_path / 'none.pt'}", f"input={tmp_path}", f"out={tmp_path / 'o'}"],
                          "is not a file")):
         done = subprocess.run([sys.executable, "-m", "training.predict", *args], cwd=tmp_path, capture_output=True,

@@ -110,7 +110,7 @@ def test_start_removes_stale_temporary_checkpoints_only(workdir):
 
 
 @pytest.mark.parametrize("args, named", [
-    ([], ["'checkpoint'", "usage"]),
+    (["checkpoint=pretrained:rgbx"], ["checkpoint=pretrained:rgbx", "no pretrained detector 'rgbx'"]),
     (["checkpoint={w}/nowhere.pt"], ["checkpoint=", "nowhere.pt", "not found"]),
     (["checkpoint={w}/garbage.pt"], ["garbage.pt", "not a readable checkpoint"]),
     (["checkpoint={w}/object.pt"], ["object.pt", "not a readable checkpoint"]),

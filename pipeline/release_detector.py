@@ -1,0 +1,125 @@
+"""``python -m pipeline.release_detector channels=rgbd|rgb``: train, score and ship a detector.
+
+The demo's loop at a larger size (conf/release_detector.yaml: more simgen images, more
+steps), then the release: the trained run's weights alone (no optimizer or RNG state) with
+the detection threshold picked on training images, its ONNX export, and an entry in the
+assets' registry (training.pretrained) with both files' SHA-256, the input the model
+expects, how it was trained and what it scored on the held-out set, per configuration
+class and on the shift suite. ``GraspPointDetector.from_pretrained`` and
+``training.predict`` read the result; docs/model_card.md describes it.
+
+Every step resumes like the demo's (generation skips finished samples, training continues
+from last.pt), so a build can span sessions; the release step only runs once training has
+finished its schedule, so a half-trained model is never shipped.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+from pathlib import Path
+from typing import Any
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from dataset_contract import DatasetError
+from dataset_contract.cli import InputError, reports, run_app
+from dataset_contract.io import atomic_write_json
+from dataset_contract.resources import config_path
+
+#: Checkpoint entries a shipped detector keeps: enough to rebuild, preprocess and decode.
+KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "elapsed_seconds", "finished")
+
+
+def release_state(state: dict[str, Any], threshold: float, release: dict[str, Any]) -> dict[str, Any]:
+    """A training checkpoint cut to the weights and what inference needs, with ``threshold``
+    as the run's peak threshold (what ``from_checkpoint`` uses when none is given)."""
+    config = json.loads(json.dumps(state.get("config") or {}))
+    config.setdefault("trainer", {})["peak_threshold"] = float(threshold)
+    kept = {key: state[key] for key in KEPT_KEYS if key in state}
+    return {**kept, "config": config, "release": release}
+
+
+def configuration_f1(results: dict[str, Any], tau: str = "20px") -> dict[str, Any]:
+    """F1 and image count per ViCoS configuration class of one evaluation's results."""
+    groups = results.get("by_tag", {}).get("configuration", {})
+    return {name: {"images": int(m["num_images"]), "f1": m.get(f"f1@{tau}")} for name, m in sorted(groups.items())}
+
+
+def registry_entry(cfg: DictConfig, checkpoint: Path, onnx: Path, state: dict[str, Any], results: dict[str, Any],
+                   shift: dict[str, Any], threshold: float) -> dict[str, Any]:
+    from training.pretrained import sha256_of
+
+    native = results["test (native)"]
+    metrics = native["metrics"]
+    data = state["data"]
+    return {
+        "checkpoint": checkpoint.name, "sha256": sha256_of(checkpoint),
+        "onnx": onnx.name, "onnx_sha256": sha256_of(onnx),
+        "channels": data["channels"], "threshold": float(threshold),
+        "input": {"short_side": min(data["size"]), "resize": data.get("resize"),
+                  "depth": "millimetres, (H, W) like the image" if data["channels"] == "rgbd" else None,
+                  "depth_encoding": data.get("depth_encoding"), "max_depth_m": data.get("max_depth_m")},
+        "encoder": state["model_config"].get("encoder"),
+        "trained": {"images": int(cfg.generation.train.n), "steps": int(state.get("step", 0)),
+                    "minutes": round(float(state.get("elapsed_seconds", 0.0)) / 60, 1),
+                    "data_overrides": [*cfg.generation.common_overrides, *cfg.generation.train.overrides],
+                    "train_overrides": list(cfg.train_overrides)},
+        "metrics": {"test_images": int(metrics.get("num_images", 0)),
+                    "test_f1@20px": metrics.get("f1@20px"), "test_precision@20px": metrics.get("precision@20px"),
+                    "test_recall@20px": metrics.get("recall@20px"),
+                    "train_f1@20px": results["train (native)"]["metrics"].get("f1@20px"),
+                    "by_configuration": configuration_f1(native), "shift_suite_f1@20px": shift},
+        "released": datetime.date.today().isoformat(),
+    }
+
+
+def release(cfg: DictConfig, summary: dict[str, Any]) -> dict[str, Any]:
+    """Write the shipped files and the registry entry from the finished run under ``cfg.out``."""
+    from training.checkpoint import load_checkpoint, save_checkpoint
+    from training.export_onnx import export_onnx
+    from training.pretrained import REGISTRY_FORMAT, read_registry, registry_path
+
+    out, folder = Path(cfg.out), Path(cfg.release_dir)
+    state = load_checkpoint(out / "train" / "last.pt")
+    if not state.get("finished"):
+        raise InputError(f"{out / 'train' / 'last.pt'}: training has not finished its schedule (step "
+                         f"{state.get('step')} of {state.get('total_steps')}); rerun to continue it")
+    threshold = float(summary["threshold"])
+    stem = f"detector_{cfg.channels}_v{int(cfg.version)}"
+    checkpoint = folder / f"{stem}.pt"
+    save_checkpoint(checkpoint, release_state(state, threshold, {"name": cfg.channels, "version": int(cfg.version)}))
+    onnx = export_onnx(checkpoint, folder / f"{stem}.onnx")
+    results = json.loads((out / "results.json").read_text())
+    shift = {name: f1 for name, f1 in (summary.get("shift_f1@20px") or {}).items()}
+    entry = registry_entry(cfg, checkpoint, onnx, state, results, shift, threshold)
+    detectors = read_registry(folder)
+    detectors[str(cfg.channels)] = entry
+    atomic_write_json(registry_path(folder), {"format": REGISTRY_FORMAT, "detectors": dict(sorted(detectors.items()))})
+    print(f"[release] {checkpoint} ({checkpoint.stat().st_size / 1e6:.1f} MB), {onnx}, {registry_path(folder)}")
+    return entry
+
+
+def run(cfg: DictConfig) -> dict[str, Any]:
+    from pipeline.demo import run as demo_run
+
+    if str(cfg.channels) not in ("rgb", "rgbd"):
+        raise InputError(f"channels={cfg.channels}: must be rgb or rgbd")
+    summary = demo_run(cfg)
+    return release(cfg, summary)
+
+
+@hydra.main(version_base="1.3", config_path=config_path(), config_name="release_detector")
+@reports("release_detector", DatasetError)
+def main(cfg: DictConfig) -> None:
+    OmegaConf.set_readonly(cfg, False)
+    run(cfg)
+
+
+def cli() -> None:
+    run_app("release_detector", main)
+
+
+if __name__ == "__main__":
+    cli()
