@@ -17,7 +17,9 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
 (b) Inference from a full-HD frame: ``GraspPointDetector.predict`` on a 1920x1080 RGB
     (+ depth for RGB-D) frame (resize, normalisation, forward, decoding, mapping back)
     against the bare forward of the same network on the already prepared input at the
-    method's resolution (455x256 for short side 256). Target: <= 1.15.
+    method's resolution (455x256 for short side 256). Target: <= 1.15. For CeDiRNet the
+    network is DenseRegNet + LocNet (one ONNX graph); the ratio against that graph is
+    printed as well, since LocNet is a learned part of the model rather than decoding.
 
     HF_HUB_OFFLINE=1 .venv/bin/python benchmarks/bench_methods.py [--quick] [--methods heatmap,centernet]
 """
@@ -152,17 +154,24 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     x = pad_to_multiple(prepared).contiguous(memory_format=torch.channels_last)
     bare_fn = (lambda: model(method_obj._padded(prepared))) if method == "faster_rcnn" else (lambda: model(x))
     full_fn = lambda: detector.predict(rgb, depth)  # noqa: E731
-    bare, full = [], []
+    # CeDiRNet's network is two: DenseRegNet and LocNet, exported together as one ONNX graph
+    # (training.export_onnx); its second ratio is against that graph's forward.
+    localizer = getattr(method_obj, "localizer", None)
+    graph_fn = (lambda: localizer(model(x)["direction"][:, :2].float())) if localizer is not None else None
+    timed = [(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
     with torch.no_grad():
-        for fn in (bare_fn, full_fn, bare_fn, full_fn):  # warm-up
+        for fn, _ in timed * 2:  # warm-up
             fn()
         for _ in range(repeats):  # interleaved repetitions
-            for fn, times in ((bare_fn, bare), (full_fn, full)):
+            for fn, times in timed:
                 start = time.perf_counter()
                 fn()
                 times.append(time.perf_counter() - start)
-    return {"bare_forward_s": statistics.median(bare), "end_to_end_s": statistics.median(full),
-            "network_shape": tuple(x.shape[-2:])}
+    result = {"bare_forward_s": statistics.median(timed[0][1]), "end_to_end_s": statistics.median(timed[1][1]),
+              "network_shape": tuple(x.shape[-2:])}
+    if graph_fn is not None:
+        result["graph_forward_s"] = statistics.median(timed[2][1])
+    return result
 
 
 def main() -> None:
@@ -208,13 +217,18 @@ def main() -> None:
                 print(f"{method:>12s} infer: bare forward at {w}x{h} {1000 * r['bare_forward_s']:7.1f} ms, "
                       f"1920x1080 -> detections {1000 * r['end_to_end_s']:7.1f} ms -> {row['infer']:.3f}x "
                       f"(target <= 1.15)", flush=True)
+                if "graph_forward_s" in r:
+                    row["infer_graph"] = r["end_to_end_s"] / r["graph_forward_s"]
+                    print(f"{method:>12s} infer: network graph (DenseRegNet + LocNet, as exported to ONNX) "
+                          f"{1000 * r['graph_forward_s']:7.1f} ms -> {row['infer_graph']:.3f}x", flush=True)
             rows.append(row)
-    print("\n| method | training step / bare step (<= 1.10) | full-HD inference / bare forward (<= 1.15) |")
-    print("|---|---:|---:|")
+    print("\n| method | training step / bare step (<= 1.10) | full-HD inference / bare forward (<= 1.15) | "
+          "full-HD inference / exported network graph |")
+    print("|---|---:|---:|---:|")
     for row in rows:
         cells = [f"{row[k]:.3f}x{'' if row[k] <= limit else ' (missed)'}" if k in row else "-"
-                 for k, limit in (("train", 1.10), ("infer", 1.15))]
-        print(f"| {row['method']} | {cells[0]} | {cells[1]} |")
+                 for k, limit in (("train", 1.10), ("infer", 1.15), ("infer_graph", 1.15))]
+        print(f"| {row['method']} | {cells[0]} | {cells[1]} | {cells[2]} |")
 
 
 if __name__ == "__main__":

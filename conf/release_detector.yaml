@@ -19,4 +19,6 @@ generation:
     n: 3000              # 750 simulated towels x 4 views; the demo's 1000 are its first 1000
 # The demo recipe (experiment=cpu_demo: ImageNet MobileNetV2, short side 256, table-height
 # depth) with 5 epochs of 3000 images: 3750 steps, ~27 min at 2 threads on this CPU.
-train_overrides: [experiment=cpu_demo, "data.channels=${channels}", trainer.epochs=5, trainer.max_minutes=40]
+train_overrides: [experiment=cpu_demo, "data.channels=${channels}", "model.in_channels=${input_channels.${channels}}",
+                  trainer.epochs=5, trainer.max_minutes=40]
+input_channels: {rgb: 3, rgbd: 4}   # the network's input channels of each kind

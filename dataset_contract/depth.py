@@ -25,6 +25,9 @@ import numpy as np
 
 from dataset_contract.reader import normalise_depth, valid_depth
 
+#: A detector's input modes and their channel counts: colour alone, or colour + encoded depth.
+CHANNEL_MODES = {"rgb": 3, "rgbd": 4}
+
 #: The encodings :func:`encode_depth` knows.
 DEPTH_ENCODINGS = ("absolute", "table_height")
 

@@ -64,6 +64,15 @@ def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 
                    max_steps=max_steps, **{**defaults, **kwargs})
 
 
+def one_step_checkpoint(folder: Path) -> Path:
+    """A tiny RGB-D run of one step on four shapes images (the real trainer, checkpoint and
+    all): ``folder``/run/last.pt, for the tests that need a checkpoint but not a good model."""
+    from fixtures.shapes import write_shapes_dataset
+
+    make_trainer(folder / "run", write_shapes_dataset(folder / "shapes", count=4, size=48), size=64, max_steps=1).fit()
+    return folder / "run" / "last.pt"
+
+
 def run_or_skip_without_gl(run, cfg):
     """``run(cfg)``, skipped (not failed) where off-screen rendering (EGL/OSMesa) is unavailable."""
     try:

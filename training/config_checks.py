@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from dataset_contract.cli import InputError, check_folder, check_integer, check_positive_number
+from dataset_contract.depth import CHANNEL_MODES
 
 LAST = "last.pt"  # training.train.LAST, without importing torch
 _SINGLE_INTERPOLATION = re.compile(r"^\$\{([A-Za-z_][\w.]*)\}$")
@@ -41,6 +42,17 @@ def user_key(node: Any, key: str, full_key: str) -> str:
     raw = OmegaConf.to_container(node, resolve=False).get(key) if isinstance(node, DictConfig) else None
     match = _SINGLE_INTERPOLATION.match(raw) if isinstance(raw, str) else None
     return match.group(1) if match else full_key
+
+
+def check_channels(cfg: Any) -> None:
+    """``data.channels`` and ``model.in_channels`` agree (an RGB model cannot read RGB-D input)."""
+    channels = cfg.data.get("channels")
+    if channels not in CHANNEL_MODES:
+        raise InputError(f"data.channels must be rgb or rgbd, got {channels!r}")
+    in_channels = cfg.model.get("in_channels") if cfg.get("model") is not None else None
+    if in_channels is not None and in_channels != CHANNEL_MODES[channels]:
+        raise InputError(f"data.channels={channels} gives {CHANNEL_MODES[channels]} input channels but "
+                         f"model.in_channels={in_channels}; set both (rgb <-> 3, rgbd <-> 4)")
 
 
 def check_data_roots(cfg: Any) -> None:
@@ -92,6 +104,7 @@ def check_train_config(cfg: Any, data: bool = True) -> None:
     """Every check above; ``data=False`` skips the dataset folders (pipeline.demo checks its
     overrides before generating the data)."""
     check_trainer_settings(cfg.trainer)
+    check_channels(cfg)
     if data:
         check_data_roots(cfg)
     found = checkpoint_to_load(cfg)

@@ -33,6 +33,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
+from dataset_contract.depth import CHANNEL_MODES
 from dataset_contract.io import remove_stale_temp_files
 from training.checkpoint import (
     SIZE_ORDER,
@@ -45,7 +46,6 @@ from training.checkpoint import (
     save_checkpoint,
 )
 from training.data import TowelDataset, build_loader
-from training.data.dataset import CHANNEL_MODES
 from training.distributed import (
     DistributedContext,
     barrier,

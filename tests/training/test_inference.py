@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 from fixtures.shapes import write_shapes_dataset
-from pipeline_helpers import compose_config, make_trainer, single_thread  # noqa: F401
+from pipeline_helpers import compose_config, make_trainer, one_step_checkpoint, single_thread  # noqa: F401
 
 from dataset_contract import approach_angle, read_predictions
 from dataset_contract.io import atomic_save_image, atomic_save_npy
@@ -22,10 +22,7 @@ pytestmark = pytest.mark.usefixtures("single_thread")
 
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("inference")
-    root = write_shapes_dataset(tmp / "shapes", count=4, size=48)
-    make_trainer(tmp / "run", root, size=64, max_steps=1).fit()
-    return tmp / "run" / "last.pt"
+    return one_step_checkpoint(tmp_path_factory.mktemp("inference"))
 
 
 @pytest.mark.parametrize("kind", ["voting", "locnet"])

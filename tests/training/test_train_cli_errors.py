@@ -46,6 +46,8 @@ def _refused(workdir, args, named):
     (["trainer.epochss=3"], ["trainer.epochss"]),                   # a typo'd key: Hydra's error, on one line
     (["experiment=pretrain_synthetik"], ["pretrain_synthetik"]),     # a typo'd group option
     (["trainer.epochs=[1"], ["trainer.epochs=[1"]),                  # an override Hydra cannot parse
+    (["data.channels=rgb"], ["data.channels=rgb", "model.in_channels=4"]),   # an RGB set for an RGB-D model
+    (["data.channels=rgbdx"], ["data.channels", "rgbdx"]),
 ])
 def test_bad_settings(workdir, args, named):
     _refused(workdir, [*args, f"synthetic_root={workdir / 'shapes'}"], named)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fixtures.shapes import write_shapes_dataset
-from pipeline_helpers import make_trainer, single_thread  # noqa: F401
+from pipeline_helpers import make_trainer, one_step_checkpoint, single_thread  # noqa: F401
 
 from dataset_contract import DatasetError
 from training.inference import GraspPointDetector
@@ -33,9 +33,9 @@ CHROMIUM = next((p for p in (os.environ.get("CHROMIUM"), shutil.which("chromium"
 def tiny(tmp_path_factory):
     """A one-step RGB-D checkpoint and a 96 x 96 photo with its depth (.npy)."""
     tmp = tmp_path_factory.mktemp("web")
-    make_trainer(tmp / "run", write_shapes_dataset(tmp / "shapes", count=4, size=48), size=64, max_steps=1).fit()
+    checkpoint = one_step_checkpoint(tmp)
     photo = write_shapes_dataset(tmp / "photo", count=1, size=96, seed=5)
-    return {"checkpoint": tmp / "run" / "last.pt", "photo": photo / "rgb" / "00000.png",
+    return {"checkpoint": checkpoint, "photo": photo / "rgb" / "00000.png",
             "depth": photo / "depth" / "00000.npy"}
 
 

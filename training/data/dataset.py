@@ -23,7 +23,7 @@ import torch
 from torch.utils.data import Dataset
 
 from dataset_contract import DatasetError, Sample, filter_samples, load_depth_mm, load_rgb, open_dataset
-from dataset_contract.depth import DEPTH_ENCODINGS
+from dataset_contract.depth import CHANNEL_MODES, DEPTH_ENCODINGS
 from dataset_contract.reader import read_image_size
 from dataset_contract.split_config import load_split, split_from_config
 from dataset_contract.splits import Split
@@ -42,8 +42,6 @@ from training.data.transforms import (
     size_to_shape,
     to_input_tensor,
 )
-
-CHANNEL_MODES = {"rgb": 3, "rgbd": 4}
 
 
 def resolve_split(split: str | Mapping[str, Any] | Split | None) -> Split | None:
