@@ -13,6 +13,7 @@ version: 1               # file names detector_<channels>_v<version>.{pt,onnx}
 out: runs/detector/${channels}
 data_root: runs/detector/data
 release_dir: assets      # where the files and detectors.json are written (the package's assets)
+report_command: "`python -m pipeline.release_detector channels=${channels}` (make detectors; conf/release_detector.yaml)"
 
 generation:
   train:

@@ -34,6 +34,8 @@ from dataset_contract.io import atomic_write_bytes
 from dataset_contract.resources import config_path
 from pipeline.stages import calibrate_threshold, detector_dataset_args, evaluate_split, generate
 
+DEMO_COMMAND = "`make demo` (= `python -m pipeline.demo`; Hydra overrides as in conf/demo.yaml)"
+
 
 def generate_sets(cfg: DictConfig) -> tuple[Path, Path, float]:
     """The demo's training and held-out test sets (conf/demo.yaml ``generation``) under
@@ -138,7 +140,7 @@ def format_report(sections: dict[str, Any]) -> str:
     lines += ["", f"Training: {sections['train_steps']} steps, {sections['train_minutes']:.1f} min of training "
               f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']} "
               f"(resize `{sections['resize']}`).", "",
-              "Command: `make demo` (= `python -m pipeline.demo`; Hydra overrides as in conf/demo.yaml).", ""]
+              f"Command: {sections.get('command', DEMO_COMMAND)}.", ""]
     return "\n".join(lines)
 
 
@@ -262,6 +264,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
         "model": state["model_config"].get("encoder"), "channels": detector.channels,
         "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,
+        "command": cfg.get("report_command") or DEMO_COMMAND,
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],

@@ -7,8 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from fixtures.shapes import write_shapes_dataset
-from pipeline_helpers import make_trainer, single_thread  # noqa: F401
+from pipeline_helpers import make_trainer, one_step_checkpoint, single_thread  # noqa: F401
 
 from pipeline.release_detector import release_state
 from training.checkpoint import load_checkpoint, save_checkpoint
@@ -21,10 +20,7 @@ pytestmark = pytest.mark.usefixtures("single_thread")
 
 @pytest.fixture(scope="module")
 def run_checkpoint(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("pretrained")
-    root = write_shapes_dataset(tmp / "shapes", count=4, size=48)
-    make_trainer(tmp / "run", root, size=64, max_steps=1).fit()
-    return tmp / "run" / "last.pt"
+    return one_step_checkpoint(tmp_path_factory.mktemp("pretrained"))
 
 
 def _ship(folder, run_checkpoint, threshold=0.37):
@@ -76,3 +72,45 @@ def test_plain_pretrained_picks_rgbd_only_when_every_image_has_depth(tmp_path):
     assert pretrained_name("pretrained", [with_depth, without]) == "rgb"
     assert pretrained_name("pretrained:rgbd", [without]) == "rgbd"
     assert pretrained_name("runs/demo/train/last.pt", [with_depth]) is None
+
+
+# -- the detectors this repository ships (assets/detectors.json) ----------------------------
+
+
+def _towel_photo():
+    """A light towel-like quadrilateral on a wooden-brown table, 640x360 (a 16:9 frame)."""
+    from PIL import Image, ImageDraw
+
+    image = Image.new("RGB", (640, 360), (120, 85, 60))
+    ImageDraw.Draw(image).polygon([(240, 110), (420, 95), (440, 250), (230, 265)], fill=(235, 232, 225))
+    return image
+
+
+def test_both_detectors_are_shipped_intact_and_their_onnx_agrees():
+    assert set(read_registry()) == {"rgb", "rgbd"}
+    rgb = np.asarray(_towel_photo())
+    depth = np.full(rgb.shape[:2], 900.0, np.float32)
+    depth[95:265, 230:440] = 895.0   # the towel a few millimetres above the table
+    for name in ("rgb", "rgbd"):
+        entry_depth = depth if name == "rgbd" else None
+        torch_detector = GraspPointDetector.from_pretrained(name)
+        onnx_detector = GraspPointDetector.from_pretrained(name, backend="onnx")
+        assert torch_detector.channels == name and 0 < torch_detector.threshold < 1
+        a, b = torch_detector.predict(rgb, entry_depth), onnx_detector.predict(rgb, entry_depth)
+        assert len(a) == len(b)
+        np.testing.assert_allclose(a.points, b.points, atol=0.5)
+        np.testing.assert_allclose(a.scores, b.scores, atol=1e-3)
+
+
+def test_predict_on_a_photo_runs_the_shipped_rgb_detector_by_default(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    _towel_photo().save(tmp_path / "photo.jpg")
+    done = subprocess.run([sys.executable, "-m", "training.predict", "input=photo.jpg"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "shipped detector 'rgb'" in done.stdout and "photo.jpg: " in done.stdout, done.stdout
+    written = json.loads((tmp_path / "predictions" / "predictions.json").read_text())
+    assert written["meta"]["checkpoint"] == "pretrained:rgb" and "photo.jpg" in written["images"]

@@ -67,6 +67,19 @@ def test_analyse_draws_detections_and_writes_the_predictions_json(tiny):
     assert {"realsense", "kinect_v2", "zed2"} <= set(camera_choices()) and "default" not in camera_choices()
 
 
+@pytest.mark.usefixtures("single_thread")
+def test_the_shipped_pair_runs_rgbd_with_a_depth_and_rgb_without(tiny):
+    """``checkpoint=pretrained`` serves both shipped detectors; each upload picks by the depth."""
+    rgbd = GraspPointDetector.from_checkpoint(tiny["checkpoint"], localizer="voting", threshold=0.0)
+    photo, depth = tiny["photo"].read_bytes(), tiny["depth"].read_bytes()
+    result = analyse({"rgb": rgbd, "rgbd": rgbd}, photo, "photo.png", depth, "photo.npy")
+    assert json.loads(result.predictions_text)["meta"]["checkpoint"] == "pretrained:rgbd"
+    assert "pretrained:rgbd" in result.message
+    # without a depth the RGB one runs (here the RGB-D stand-in, which then asks for the depth)
+    with pytest.raises(DatasetError, match="RGB-D"):
+        analyse({"rgb": rgbd, "rgbd": rgbd}, photo, "photo.png")
+
+
 def Image_bytes_npy(array: np.ndarray) -> bytes:  # noqa: N802
     buffer = io.BytesIO()
     np.save(buffer, array)
