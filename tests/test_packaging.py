@@ -74,11 +74,17 @@ def test_console_scripts_point_at_module_level_functions():
 
 
 def test_package_data_covers_conf_and_assets():
-    """setup.py ships conf/**/*.yaml and assets/*.pt|*.json (pyproject's package-data): anything
-    else put there would silently miss the wheel."""
-    for folder, patterns in (("conf", ("*.yaml",)), ("assets", ("*.pt", "*.json"))):
+    """Every file in conf/ and assets/ matches pyproject's package-data (conf/**/*.yaml, the
+    assets' weights, ONNX graphs and registries): anything else put there would silently
+    miss the wheel."""
+    import tomllib
+
+    data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    for folder, package in (("conf", "towelgrasp_conf"), ("assets", "towelgrasp_assets")):
+        patterns = (*data.get("*", ()), *data.get(package, ()))
         for path in (REPO / folder).rglob("*"):
             if path.is_dir() or "__pycache__" in path.parts or path.name == "__init__.py":
                 continue
             assert any(path.match(p) for p in patterns), f"{path} would not be in the wheel"
+    assert {"*.pt", "*.json", "*.onnx"} <= set(data["towelgrasp_assets"])
     assert (REPO / "conf" / "__init__.py").is_file() and (REPO / "assets" / "__init__.py").is_file()
