@@ -13,7 +13,7 @@
    clean, the packages the extra must not pull in absent, and the commands run from a working
    directory outside the repository:
    deploy: ``towelgrasp-predict`` on a toy dataset with an untrained tiny model and the shipped
-           LocNet, ONNX export, the ONNX backend, ``towelgrasp-predict input=photo.jpg`` with the
+           LocNet, ONNX export, the ONNX backend, ``towelgrasp-predict input=photo.png`` with the
            shipped RGB detector, a missing input as one line with exit 2, and
            ``python -m training.predict`` with overrides;
    sim:    ``towelgrasp-generate n=1`` (MuJoCo, no torch) and ``towelgrasp-validate``.
@@ -191,9 +191,9 @@ def smoke_deploy(python: Path, cwd: Path) -> None:
         if len(predictions.get("images", {})) != 3:
             raise CheckFailed(f"{out}/predictions.json does not hold the 3 toy images: {str(predictions)[:300]}")
     # the target: a plain photo and nothing else gives detections from a shipped detector
-    photo = cwd / "photo.jpg"  # alone, without a depth file beside it
-    shutil.copyfile(next((cwd / "toy").rglob("*.jpg")), photo)
-    out, _ = run([str(bin_dir / "towelgrasp-predict"), "input=photo.jpg", "out=pred_default"], cwd,
+    photo = cwd / "photo.png"  # a toy image alone, without a depth file beside it
+    shutil.copyfile(next(p for p in sorted((cwd / "toy").rglob("*.png")) if "rgb" in p.parts), photo)
+    out, _ = run([str(bin_dir / "towelgrasp-predict"), "input=photo.png", "out=pred_default"], cwd,
                  "towelgrasp-predict input=PHOTO (the shipped RGB detector by default)")
     if "shipped detector 'rgb'" not in out or "detection(s)" not in out:
         raise CheckFailed(f"towelgrasp-predict input=PHOTO printed no detections of the shipped detector:\n{out}")
