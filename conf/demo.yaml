@@ -20,8 +20,8 @@ generation:
   common_overrides: [camera.short_side=256, preset=fast, crumple.settle.speed_threshold_m_s=0.12,
                      crumple.settle.max_time_s=6]
   # Sized to the 30-minute budget. simgen's default 4 views per simulated configuration make a
-  # sample ~0.55 s of CPU with these overrides (one view each: ~1.7 s), so the 1000 + 100 +
-  # 300 (shift suite) images take ~6.5 min on 2 workers, and training gets ~16 min.
+  # sample ~0.9 s of CPU with these overrides (one view each: ~2.5 s), so the 1000 + 160
+  # images take ~10 min on 2 workers, the shift suite's 6 x 48 ~4 min, and training ~14.5 min.
   train:
     n: 1000
     seed: 1
@@ -46,7 +46,7 @@ report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the rep
 # the demo's test set instead of generating another. Rerun alone: python -m pipeline.shift_suite
 shift_suite:
   enabled: true
-  n: 60                  # images per generated set: 15 simulated towels, 4 views each (~20 s of simgen on 2 workers)
+  n: 48                  # images per generated set: 12 simulated towels, 4 views each (two sets generate at a time)
   reference: in_distribution
   target_ratio: 0.9      # a set passes when its F1@20 is at least this fraction of the reference's
   sets:

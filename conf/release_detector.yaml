@@ -23,3 +23,5 @@ generation:
 train_overrides: [experiment=cpu_demo, "data.channels=${channels}", "model.in_channels=${input_channels.${channels}}",
                   trainer.epochs=5, trainer.max_minutes=40]
 input_channels: {rgb: 3, rgbd: 4}   # the network's input channels of each kind
+shift_suite:
+  n: 60                  # the shipped detectors' shift sets (runs/detector/data/shift) hold 60 images each

@@ -206,11 +206,6 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     import torch
     from hydra import compose
 
-    from evaluation.overlays import write_gallery
-    from evaluation.plots import plot_pr_curve
-    from training.checkpoint import load_checkpoint
-    from training.data import TowelDataset
-    from training.inference import GraspPointDetector
     from training.train import run as train_run
 
     torch.set_num_threads(int(cfg.threads))
@@ -221,9 +216,25 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                                                         f"run_dir={run_dir}"])
     train_run(train_cfg)
     timings["training (this invocation)"] = time.monotonic() - t
+    return evaluate_checkpoint(cfg, run_dir / "last.pt", out, train_root, test_root, timings, start)
 
+
+def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root: Path, test_root: Path,
+                        timings: dict[str, float] | None = None, start: float | None = None) -> dict[str, Any]:
+    """Calibrate, evaluate and report one checkpoint into ``out`` (report.md, results.json,
+    the PR curve, the gallery, the shift suite); returns the summary. The demo runs it on
+    its trained run; a detector release runs it again on the file it ships."""
+    from evaluation.evaluator import json_safe
+    from evaluation.overlays import write_gallery
+    from evaluation.plots import plot_pr_curve
+    from training.checkpoint import load_checkpoint
+    from training.data import TowelDataset
+    from training.inference import GraspPointDetector
+
+    out.mkdir(parents=True, exist_ok=True)
+    timings = dict(timings or {})
+    start = time.monotonic() if start is None else start
     t = time.monotonic()
-    checkpoint = run_dir / "last.pt"
     detector = GraspPointDetector.from_checkpoint(checkpoint)
     model = detector.model
     state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
@@ -234,8 +245,6 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate,
                                     predictions=predictions)
     timings["evaluation"] = time.monotonic() - t
-
-    from evaluation.evaluator import json_safe
 
     paper_row = paper_scale_name(detector.resize)
     runs = {"test (native)": native, paper_row: paper_scale, "train (native)": train_results}
@@ -250,17 +259,16 @@ def run(cfg: DictConfig) -> dict[str, Any]:
 
         t = time.monotonic()
         shift_results, shift_lines = run_suite(cfg, detector, threshold, {"train": train_root, "test": test_root},
-                                               reused_results={"test": native})
+                                               reused_results={"test": native}, out=out)
         shift_summary = {name: result.metrics.get("f1@20px") for name, result in shift_results.items()}
         timings["shift suite (generation when it ran + evaluation)"] = time.monotonic() - t
     timings["total (this invocation)"] = time.monotonic() - start
-    train_state = state
     sections = {
         "test_native": native, "table_runs": runs, "num_test": len(test_set),
         "num_train": len(open_dataset(train_root)), "image_size": image_sizes(test_set.samples),
         "threshold": threshold, "paper_row": paper_row, "resize": detector.resize,
-        "timings": timings, "train_steps": int(train_state["step"]),
-        "train_minutes": float(train_state.get("elapsed_seconds", 0.0)) / 60,
+        "timings": timings, "train_steps": int(state["step"]),
+        "train_minutes": float(state.get("elapsed_seconds", 0.0)) / 60,
         "model": state["model_config"].get("encoder"), "channels": detector.channels,
         "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,

@@ -1,11 +1,14 @@
 """``python -m pipeline.release_detector channels=rgbd|rgb``: train, score and ship a detector.
 
 The demo's loop at a larger size (conf/release_detector.yaml: more simgen images, more
-steps), then the release: the trained run's weights alone (no optimizer or RNG state) with
-the detection threshold picked on training images, its ONNX export, and an entry in the
-assets' registry (training.pretrained) with both files' SHA-256, the input the model
-expects, how it was trained and what it scored on the held-out set, per configuration
-class and on the shift suite. ``GraspPointDetector.from_pretrained`` and
+steps), then the release: the trained run's weights alone (no optimizer or RNG state),
+stored as float16 so that a detector stays under the repository's 5 MiB file limit
+(loading casts them back to float32), with the detection threshold picked on training
+images, and an entry in the assets' registry (training.pretrained) with the file's SHA-256,
+the input the model expects, how it was trained and what the shipped file itself scored
+(evaluated again after the rounding) on the held-out set, per configuration class and on
+the shift suite. The ONNX graph is not shipped: ``training.pretrained`` exports it from the
+verified checkpoint on first use. ``GraspPointDetector.from_pretrained`` and
 ``training.predict`` read the result; docs/model_card.md describes it.
 
 Every step resumes like the demo's (generation skips finished samples, training continues
@@ -34,11 +37,19 @@ KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "
 
 def release_state(state: dict[str, Any], threshold: float, release: dict[str, Any]) -> dict[str, Any]:
     """A training checkpoint cut to the weights and what inference needs, with ``threshold``
-    as the run's peak threshold (what ``from_checkpoint`` uses when none is given)."""
+    as the run's peak threshold (what ``from_checkpoint`` uses when none is given). Floating
+    weights are rounded to float16, which halves the file; integer buffers stay exact."""
     config = json.loads(json.dumps(state.get("config") or {}))
     config.setdefault("trainer", {})["peak_threshold"] = float(threshold)
     kept = {key: state[key] for key in KEPT_KEYS if key in state}
-    return {**kept, "config": config, "release": release}
+    kept["model"] = {name: half_precision(value) for name, value in state["model"].items()}
+    return {**kept, "config": config, "release": {**release, "weights": "float16"}}
+
+
+def half_precision(value: Any) -> Any:
+    import torch
+
+    return value.half() if isinstance(value, torch.Tensor) and value.is_floating_point() else value
 
 
 def configuration_f1(results: dict[str, Any], tau: str = "20px") -> dict[str, Any]:
@@ -47,7 +58,7 @@ def configuration_f1(results: dict[str, Any], tau: str = "20px") -> dict[str, An
     return {name: {"images": int(m["num_images"]), "f1": m.get(f"f1@{tau}")} for name, m in sorted(groups.items())}
 
 
-def registry_entry(cfg: DictConfig, checkpoint: Path, onnx: Path, state: dict[str, Any], results: dict[str, Any],
+def registry_entry(cfg: DictConfig, checkpoint: Path, state: dict[str, Any], results: dict[str, Any],
                    shift: dict[str, Any], threshold: float) -> dict[str, Any]:
     from training.pretrained import sha256_of
 
@@ -56,7 +67,6 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, onnx: Path, state: dict[st
     data = state["data"]
     return {
         "checkpoint": checkpoint.name, "sha256": sha256_of(checkpoint),
-        "onnx": onnx.name, "onnx_sha256": sha256_of(onnx),
         "channels": data["channels"], "threshold": float(threshold),
         "input": {"short_side": min(data["size"]), "resize": data.get("resize"),
                   "depth": "millimetres, (H, W) like the image" if data["channels"] == "rgbd" else None,
@@ -76,9 +86,11 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, onnx: Path, state: dict[st
 
 
 def release(cfg: DictConfig, summary: dict[str, Any]) -> dict[str, Any]:
-    """Write the shipped files and the registry entry from the finished run under ``cfg.out``."""
+    """Write the shipped file and the registry entry from the finished run under ``cfg.out``,
+    with the metrics of the shipped (float16) file, evaluated into ``cfg.out``/released.
+    ``summary`` is the training run's (pipeline.demo), for the log line only."""
+    from pipeline.demo import evaluate_checkpoint
     from training.checkpoint import load_checkpoint, save_checkpoint
-    from training.export_onnx import export_onnx
     from training.pretrained import REGISTRY_FORMAT, read_registry, registry_path
 
     out, folder = Path(cfg.out), Path(cfg.release_dir)
@@ -86,18 +98,22 @@ def release(cfg: DictConfig, summary: dict[str, Any]) -> dict[str, Any]:
     if not state.get("finished"):
         raise InputError(f"{out / 'train' / 'last.pt'}: training has not finished its schedule (step "
                          f"{state.get('step')} of {state.get('total_steps')}); rerun to continue it")
-    threshold = float(summary["threshold"])
-    stem = f"detector_{cfg.channels}_v{int(cfg.version)}"
-    checkpoint = folder / f"{stem}.pt"
-    save_checkpoint(checkpoint, release_state(state, threshold, {"name": cfg.channels, "version": int(cfg.version)}))
-    onnx = export_onnx(checkpoint, folder / f"{stem}.onnx")
-    results = json.loads((out / "results.json").read_text())
-    shift = {name: f1 for name, f1 in (summary.get("shift_f1@20px") or {}).items()}
-    entry = registry_entry(cfg, checkpoint, onnx, state, results, shift, threshold)
+    checkpoint = folder / f"detector_{cfg.channels}_v{int(cfg.version)}.pt"
+    release_info = {"name": cfg.channels, "version": int(cfg.version)}
+    save_checkpoint(checkpoint, release_state(state, float(summary["threshold"]), release_info))
+    # The rounded weights are scored again, threshold included, so the registry describes the shipped file.
+    data = Path(cfg.data_root)
+    shipped = evaluate_checkpoint(cfg, checkpoint, out / "released", data / "train", data / "test")
+    threshold = float(shipped["threshold"])
+    save_checkpoint(checkpoint, release_state(state, threshold, release_info))
+    print(f"[release] F1@20px {summary['f1@20px']:.4f} (float32 run) -> {shipped['f1@20px']:.4f} (float16 file)")
+    results = json.loads((out / "released" / "results.json").read_text())
+    shift = {name: f1 for name, f1 in (shipped.get("shift_f1@20px") or {}).items()}
+    entry = registry_entry(cfg, checkpoint, state, results, shift, threshold)
     detectors = read_registry(folder)
     detectors[str(cfg.channels)] = entry
     atomic_write_json(registry_path(folder), {"format": REGISTRY_FORMAT, "detectors": dict(sorted(detectors.items()))})
-    print(f"[release] {checkpoint} ({checkpoint.stat().st_size / 1e6:.1f} MB), {onnx}, {registry_path(folder)}")
+    print(f"[release] {checkpoint} ({checkpoint.stat().st_size / 2**20:.2f} MiB), {registry_path(folder)}")
     return entry
 
 

@@ -106,6 +106,22 @@ def run_generation(out: Path, n: int, seed: int, workers: int, overrides: Sequen
     return generate(out, n, seed, workers, overrides, capture_errors=True)
 
 
+def generate_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], common_overrides: Sequence[str], workers: int,
+                  generate_set: Callable[..., tuple[Path, float]] = run_generation
+                  ) -> dict[str, tuple[Path, float] | BaseException]:
+    """Every set that is not reused, ``workers`` sets at a time with one simgen worker each:
+    a set of a few dozen images is a handful of simulated towels, and two workers on one
+    set spend much of it waiting on the last towel. Returns, by set name, (root, seconds)
+    or the exception its generation raised."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    own = [shift for shift in sets if shift.reuse is None]
+    with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
+        futures = {shift.name: pool.submit(generate_set, roots[shift.name], shift.n, shift.seed, 1,
+                                           [*common_overrides, *shift.overrides]) for shift in own}
+    return {name: future.exception() or future.result() for name, future in futures.items()}
+
+
 def evaluate_shift_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], detector: Any, threshold: float,
                         candidate_threshold: float, common_overrides: Sequence[str], workers: int,
                         reference: str | None, target_ratio: float, tau: str = "20px",
@@ -120,11 +136,13 @@ def evaluate_shift_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], det
     the overrides they were generated with in ``reused_overrides`` (for the report).
     ``roots`` also gives, under a set's own name, where that set is generated. Each set
     is evaluated in its own pixels (native resolution) at ``threshold`` (chosen on
-    training images), and its F1 is divided by the reference set's."""
+    training images), and its F1 is divided by the reference set's. A set's ``seconds``
+    are its evaluation plus its generation's own wall time (sets generate side by side)."""
     results: dict[str, ShiftResult] = {}
+    generated = generate_sets(sets, roots, common_overrides, workers, generate_set)
     for shift in sets:
         start = time.monotonic()
-        overrides = [*common_overrides, *shift.overrides]
+        generation_seconds = 0.0
         result = ShiftResult(name=shift.name, status="failed", overrides=list(shift.overrides),
                              description=shift.description)
         try:
@@ -136,7 +154,11 @@ def evaluate_shift_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], det
                 result.reused = shift.reuse
                 result.overrides = list((reused_overrides or {}).get(shift.reuse, ()))
             else:
-                root, _ = generate_set(roots[shift.name], shift.n, shift.seed, workers, overrides)
+                outcome = generated[shift.name]
+                if isinstance(outcome, BaseException):
+                    raise outcome
+                root, generation_seconds = outcome
+                generation_seconds = generation_seconds if math.isfinite(generation_seconds) else 0.0
                 evaluated = None
             if evaluated is None:
                 evaluated = evaluate_root(detector, root, threshold, candidate_threshold)
@@ -146,7 +168,7 @@ def evaluate_shift_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], det
         except Exception as error:  # one bad set (an override simgen lacks, no images) must not stop the suite
             result.error = _describe(error)
             log(f"[shift_suite] {shift.name}: failed: {headline(result.error)}")
-        result.seconds = time.monotonic() - start
+        result.seconds = time.monotonic() - start + generation_seconds
         results[shift.name] = result
     apply_reference(results, reference, target_ratio, tau)
     return results
@@ -243,13 +265,13 @@ def write_shift_suite(out: Path, results: Mapping[str, ShiftResult], sets: Seque
 
 
 def run_suite(cfg: DictConfig, detector: Any, threshold: float, roots: Mapping[str, Path],
-              reused_results: Mapping[str, Mapping[str, Any]] | None = None) -> tuple[dict[str, ShiftResult],
-                                                                                      list[str]]:
+              reused_results: Mapping[str, Mapping[str, Any]] | None = None, out: Path | None = None
+              ) -> tuple[dict[str, ShiftResult], list[str]]:
     """The whole suite from the demo config: (results by set, report lines); writes the
-    JSON and Markdown files under ``cfg.out``."""
+    JSON and Markdown files under ``out`` (default ``cfg.out``)."""
     node = OmegaConf.to_container(cfg.shift_suite, resolve=True)
     sets = shift_sets_from_config(node)
-    out = Path(cfg.out)
+    out = Path(out or cfg.out)
     all_roots = {**roots, **{s.name: Path(cfg.data_root) / "shift" / s.name for s in sets if s.reuse is None}}
     reference, target = node.get("reference"), float(node.get("target_ratio", 0.9))
     common = list(cfg.generation.common_overrides)

@@ -39,7 +39,7 @@ import tomllib
 
 REPO = Path(__file__).resolve().parents[1]
 CODE_PACKAGES = ("dataset_contract", "simgen", "training", "evaluation", "pipeline")
-RESOURCES = {"conf": ("towelgrasp_conf", ("*.yaml",)), "assets": ("towelgrasp_assets", ("*.pt", "*.json", "*.onnx"))}
+RESOURCES = {"conf": ("towelgrasp_conf", ("*.yaml",)), "assets": ("towelgrasp_assets", ("*.pt", "*.json"))}
 #: What an extra must not install (the point of having extras).
 FORBIDDEN = {
     "deploy": ("mujoco", "numba", "submitit", "trimesh"),

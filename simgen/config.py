@@ -390,6 +390,9 @@ class RenderConfig:
     min_towel_pixels: int = 400
     visibility_depth_tolerance_m: float = 0.005   # corner vs rendered depth; see simgen/labels.py
     visibility_pixel_radius: int = 2
+    # visible corners closer than this fraction of the short side are one label, the corner
+    # nearest the camera: 7.7 px at 256, 15 px at 512 (simgen/labels.py hide_stacked)
+    stacked_corner_separation: float = 0.03
 
 
 T = TypeVar("T")

@@ -28,7 +28,8 @@ from dataset_contract.angles import approach_angle
 from dataset_contract.reader import Dataset, Sample
 
 #: Short labels for the hidden reasons of docs/formats.md.
-REASON_LABELS = {"self_occluded": "self", "occluded_by_clutter": "clutter", "out_of_frame": "frame"}
+REASON_LABELS = {"self_occluded": "self", "occluded_by_clutter": "clutter", "out_of_frame": "frame",
+                 "stacked": "stacked"}
 _VISIBLE = (40, 255, 60)
 _ARROW = (255, 230, 0)
 _HIDDEN = (255, 40, 40)

@@ -17,6 +17,12 @@ A hidden corner's reason is ``out_of_frame``, else whatever blocks it: the towel
 (``self_occluded``) or a clutter object (``occluded_by_clutter``), taken from the first
 ray hit, or from the instance mask at the corner when only the depth test failed.
 
+Stacked corners (``hide_stacked``): a corner is a point, so two corners on nearly one
+camera ray both pass the tests above (a fold's lower corner a few centimetres under the
+upper one, the corners of a towel bunched into a ball). In the image they are one grasp
+point, and no detector can put two peaks a few pixels apart: the corner nearest the
+camera keeps the label, and the others are hidden as ``stacked``.
+
 Angle: the outward bisector, in the image, of the two towel edges that meet at the corner
 (their first grid segments, projected). When the projected edges are nearly collinear
 or folded onto each other (the corner seen edge-on), the projection of the 3D outward
@@ -36,7 +42,7 @@ from dataset_contract.angles import approach_angle, approach_point
 from simgen.camera import CameraPose, Intrinsics, project
 from simgen.scene import FIRST_CLUTTER_INSTANCE, TOWEL_INSTANCE, Scene
 
-HIDDEN_REASONS = (None, "self_occluded", "occluded_by_clutter", "out_of_frame")
+HIDDEN_REASONS = (None, "self_occluded", "occluded_by_clutter", "out_of_frame", "stacked")
 _MIN_OPENING_DEG = 15.0
 _MAX_OPENING_DEG = 170.0
 
@@ -190,6 +196,20 @@ def with_supports(labels: list[CornerLabel], supports: tuple[str, ...]) -> list[
             label = dataclasses.replace(label, visible=False, hidden_reason="self_occluded")
         out.append(dataclasses.replace(label, support=support))
     return out
+
+
+def hide_stacked(labels: list[CornerLabel], min_separation_px: float) -> list[CornerLabel]:
+    """Hide every visible corner closer than ``min_separation_px`` to a visible corner nearer
+    the camera (see the module doc); the nearest of a stack stays visible."""
+    kept: list[np.ndarray] = []
+    hidden: set[int] = set()
+    for label in sorted((lb for lb in labels if lb.visible), key=lambda lb: lb.depth_m):
+        if any(np.linalg.norm(label.pixel - pixel) < min_separation_px for pixel in kept):
+            hidden.add(label.index)
+        else:
+            kept.append(label.pixel)
+    return [dataclasses.replace(lb, visible=False, hidden_reason="stacked") if lb.index in hidden else lb
+            for lb in labels]
 
 
 def visible_points(labels: list[CornerLabel]) -> np.ndarray:

@@ -46,7 +46,7 @@ from simgen.config import (
 from simgen.configuration import ConfigurationState, classify_state
 from simgen.crumple import CRUMPLE_MODES
 from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_depth
-from simgen.labels import CornerLabel, label_corners, visible_points, with_supports
+from simgen.labels import CornerLabel, hide_stacked, label_corners, visible_points, with_supports
 from simgen.outcome import SampleOutcome
 from simgen.physics import CrumpleSimulation, SimulationResult
 from simgen.recipes import plan_recipe
@@ -299,6 +299,7 @@ class TowelSampler:
         labels = self.label(scene, pose, depth, instance)
         if state is not None:
             labels = with_supports(labels, state.supports)
+        labels = hide_stacked(labels, self.render.stacked_corner_separation * min(intr.width, intr.height))
         points = visible_points(labels)
         meta["corners"] = [lb.as_meta() for lb in labels]
         meta["num_visible_corners"] = int(len(points))

@@ -86,5 +86,5 @@ def test_package_data_covers_conf_and_assets():
             if path.is_dir() or "__pycache__" in path.parts or path.name == "__init__.py":
                 continue
             assert any(path.match(p) for p in patterns), f"{path} would not be in the wheel"
-    assert {"*.pt", "*.json", "*.onnx"} <= set(data["towelgrasp_assets"])
+    assert {"*.pt", "*.json"} <= set(data["towelgrasp_assets"])
     assert (REPO / "conf" / "__init__.py").is_file() and (REPO / "assets" / "__init__.py").is_file()

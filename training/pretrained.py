@@ -1,12 +1,17 @@
 """The detectors towelgrasp ships: a registry in assets/detectors.json, files checked by SHA-256.
 
-A shipped detector is a weights-only checkpoint (no optimizer or RNG state; read with
-``weights_only=True`` like every towelgrasp checkpoint) plus its ONNX export, both in the
-assets folder (``towelgrasp_assets`` in a wheel). The registry names each by what it needs
-as input, ``rgb`` or ``rgbd``, and records the files' SHA-256, the detection threshold
-picked on training images, and how the model was trained and scored (docs/model_card.md).
-A file whose digest differs (a partial download, a Git LFS pointer, a hand edit) is
-refused: a corrupted detector would otherwise load and quietly find nothing.
+A shipped detector is a weights-only checkpoint (no optimizer or RNG state, float16
+weights; read with ``weights_only=True`` like every towelgrasp checkpoint) in the assets
+folder (``towelgrasp_assets`` in a wheel). The registry names each by what it needs as
+input, ``rgb`` or ``rgbd``, and records the file's SHA-256, the detection threshold picked
+on training images, and how the model was trained and scored (docs/model_card.md). A file
+whose digest differs (a partial download, a Git LFS pointer, a hand edit) is refused: a
+corrupted detector would otherwise load and quietly find nothing.
+
+The ONNX graph is derived, not shipped (it would double the download): the first
+``backend="onnx"`` use exports it from the verified checkpoint into the user's cache,
+under a name that carries the checkpoint's digest, so a new release never meets a stale
+graph.
 
 ``pipeline.release_detector`` writes the files and the registry entry.
 """
@@ -15,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -90,7 +96,22 @@ def pretrained_checkpoint(name: str, folder: str | Path | None = None) -> Path:
     return verified_file(Path(folder or assets_dir()) / record["checkpoint"], record["sha256"])
 
 
-def pretrained_onnx(name: str, folder: str | Path | None = None) -> Path:
-    """The verified ONNX export of shipped detector ``name``."""
+def cache_dir() -> Path:
+    """Where derived files go: ``$XDG_CACHE_HOME/towelgrasp`` (default ``~/.cache/towelgrasp``)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "towelgrasp"
+
+
+def pretrained_onnx(name: str, folder: str | Path | None = None, cache: str | Path | None = None) -> Path:
+    """The ONNX graph of shipped detector ``name``, exported from its verified checkpoint on
+    first use (into ``cache``, default ``cache_dir()``) and reused afterwards."""
+    from training.export_onnx import export_onnx
+
     record = entry(name, folder)
-    return verified_file(Path(folder or assets_dir()) / record["onnx"], record["onnx_sha256"])
+    checkpoint = pretrained_checkpoint(name, folder)
+    graph = Path(cache or cache_dir()) / f"{checkpoint.stem}-{record['sha256'][:16]}.onnx"
+    if not graph.is_file():  # export_onnx writes it atomically, so a file that is there is whole
+        try:
+            export_onnx(checkpoint, graph)
+        except OSError as err:
+            raise PretrainedError(f"{graph}: cannot write the ONNX export of detector {name!r} ({err})") from None
+    return graph

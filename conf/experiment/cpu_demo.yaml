@@ -25,11 +25,11 @@ optim:
     lr: 5.0e-4
 trainer:
   # Sized so the poly schedule runs to its end inside the budget (~0.43 s per batch of 4 with
-  # 2 threads and channels_last: 9 epochs of the demo's 1000 images are 2250 steps, ~16 min):
-  # a run cut off by max_minutes would stop with the learning rate still high. The demo's
-  # 600 images of simgen 2.1 (one view per configuration) trained 1500 steps: F1@20 47.8 on
-  # test, 57.4 on its own training images, i.e. it underfitted.
-  epochs: 9
+  # 2 threads and channels_last: 8 epochs of the demo's 1000 images are 2000 steps, ~14.5 min):
+  # a run cut off by max_minutes would stop with the learning rate still high. More steps buy
+  # little here: 9 epochs (2250 steps) scored F1@20 52.1, and 3x the images with 3750 steps
+  # 53.8 (the shipped RGB-D detector), so the demo keeps 8 to fit its 30-minute budget.
+  epochs: 8
   num_workers: 1
   max_minutes: 19
   eval_size: null

@@ -13,6 +13,7 @@ depth_noise: none                 # none | kinect_v2
 min_towel_pixels: 400             # at 512x512, scaled with the image area; fewer -> no_towel_in_view
 visibility_depth_tolerance_m: 0.005   # between the corner's own surface (-3 mm) and a layer on it (-9 mm)
 visibility_pixel_radius: 2
+stacked_corner_separation: 0.03   # visible corners closer than this x short side: the nearest to the camera keeps the label
 effects:
   exposure_probability: 0.8       # auto-exposure error: gain on linear intensity
   exposure_range: [0.7, 1.4]

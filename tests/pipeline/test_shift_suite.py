@@ -17,6 +17,7 @@ from pipeline.shift_suite import (
     ShiftSet,
     apply_reference,
     evaluate_shift_sets,
+    generate_sets,
     headline,
     shift_sets_from_config,
     shift_table,
@@ -89,6 +90,25 @@ def test_a_failing_set_does_not_stop_the_others(tmp_path):
     assert "Could not override 'lights'" in results["b"].error
     assert results["c"].reused == "test" and results["c"].overrides == ["textures.split=test"]
     assert results["c"].passed is True and results["a"].num_images == 3
+
+
+def test_sets_generate_side_by_side_with_one_simgen_worker_each(tmp_path):
+    import threading
+
+    both_running = threading.Barrier(2, timeout=10)   # broken (an error) unless two sets generate at once
+    calls = []
+
+    def fake_generate(out: Path, n, seed, workers, overrides):
+        calls.append((out.name, workers))
+        both_running.wait()
+        return out, 4.0
+
+    sets = [ShiftSet("a", overrides=("textures.split=train",)), ShiftSet("b", overrides=("lights=sun",)),
+            ShiftSet("c", reuse="test")]
+    roots = {"a": tmp_path / "a", "b": tmp_path / "b", "test": tmp_path / "test"}
+    generated = generate_sets(sets, roots, ["preset=fast"], workers=2, generate_set=fake_generate)
+    assert generated == {"a": (tmp_path / "a", 4.0), "b": (tmp_path / "b", 4.0)}   # the reused set is not generated
+    assert sorted(calls) == [("a", 1), ("b", 1)]
 
 
 def test_every_configured_set_composes_with_simgen():

@@ -8,7 +8,7 @@ import pytest
 
 from dataset_contract.angles import approach_angle
 from simgen.camera import look_at
-from simgen.labels import corner_angle
+from simgen.labels import CornerLabel, corner_angle, hide_stacked
 from simgen.render import gl_available
 from simgen.sampler import TowelSampler
 from simgen.scene import build_scene
@@ -149,3 +149,23 @@ def test_corner_under_a_box_is_occluded_by_clutter_and_out_of_frame_is_reported(
     labels = sampler.label(scene, pose, depth, instance)
     assert labels[2].hidden_reason == "out_of_frame" and not labels[2].in_frame
     sampler.close()
+
+
+def _label(index: int, pixel: tuple[float, float], depth_m: float, visible: bool = True) -> CornerLabel:
+    return CornerLabel(index=index, vertex=index, position_m=np.zeros(3), pixel=np.array(pixel), depth_m=depth_m,
+                       in_frame=True, visible=visible, hidden_reason=None if visible else "self_occluded",
+                       theta=0.0, angle_source="image_bisector", opening_deg=90.0, ray_hit="none")
+
+
+def test_stacked_corners_keep_one_label_the_corner_nearest_the_camera():
+    # a fold's lower corner 3 px under the upper one, a third corner stacked on both, a lone fourth
+    labels = [_label(0, (100.0, 100.0), 0.95), _label(1, (102.0, 102.0), 0.90), _label(2, (104.0, 99.0), 0.97),
+              _label(3, (140.0, 100.0), 0.99)]
+    out = hide_stacked(labels, min_separation_px=7.7)
+    assert [lb.visible for lb in out] == [False, True, False, True]
+    assert [lb.hidden_reason for lb in out] == ["stacked", None, "stacked", None]
+    assert [lb.index for lb in out] == [0, 1, 2, 3]   # order and the other fields unchanged
+    # a hidden corner never hides another, and corners far enough apart all stay
+    spaced = [_label(0, (100.0, 100.0), 0.9, visible=False), _label(1, (103.0, 100.0), 0.95),
+              _label(2, (111.0, 100.0), 0.95)]
+    assert [lb.visible for lb in hide_stacked(spaced, 7.7)] == [False, True, True]

@@ -103,7 +103,7 @@ def test_same_seed_gives_the_same_sample_and_complete_metadata():
     assert len(meta["corners"]) == 4
     for corner in meta["corners"]:
         assert {"position_m", "pixel", "in_frame", "visible", "hidden_reason", "angle_deg"} <= set(corner)
-        assert corner["hidden_reason"] in (None, "self_occluded", "occluded_by_clutter", "out_of_frame")
+        assert corner["hidden_reason"] in (None, "self_occluded", "occluded_by_clutter", "out_of_frame", "stacked")
         assert corner["visible"] == (corner["hidden_reason"] is None)
     assert len(out.points) == sum(c["visible"] for c in meta["corners"])
     for key in ("size_m", "grid", "mass_kg", "young_pa", "yield_strain", "friction", "model"):

@@ -13,7 +13,14 @@ from pipeline.release_detector import release_state
 from training.checkpoint import load_checkpoint, save_checkpoint
 from training.inference import GraspPointDetector
 from training.predict import InputImage, pretrained_name
-from training.pretrained import REGISTRY_FORMAT, PretrainedError, pretrained_checkpoint, read_registry, sha256_of
+from training.pretrained import (
+    REGISTRY_FORMAT,
+    PretrainedError,
+    pretrained_checkpoint,
+    pretrained_onnx,
+    read_registry,
+    sha256_of,
+)
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -26,27 +33,33 @@ def run_checkpoint(tmp_path_factory):
 def _ship(folder, run_checkpoint, threshold=0.37):
     state = release_state(load_checkpoint(run_checkpoint), threshold, {"name": "rgbd", "version": 1})
     save_checkpoint(folder / "detector_rgbd_v1.pt", state)
-    (folder / "detector_rgbd_v1.onnx").write_bytes(b"not used here")
-    entry = {"checkpoint": "detector_rgbd_v1.pt", "sha256": sha256_of(folder / "detector_rgbd_v1.pt"),
-             "onnx": "detector_rgbd_v1.onnx", "onnx_sha256": sha256_of(folder / "detector_rgbd_v1.onnx")}
+    entry = {"checkpoint": "detector_rgbd_v1.pt", "sha256": sha256_of(folder / "detector_rgbd_v1.pt")}
     (folder / "detectors.json").write_text(json.dumps({"format": REGISTRY_FORMAT, "detectors": {"rgbd": entry}}))
     return folder / "detector_rgbd_v1.pt"
 
 
-def test_a_release_keeps_the_weights_and_the_threshold_and_drops_the_training_state(tmp_path, run_checkpoint):
+def test_a_release_keeps_float16_weights_and_the_threshold_and_drops_the_training_state(tmp_path, run_checkpoint):
     shipped = _ship(tmp_path, run_checkpoint)
     state = torch.load(shipped, weights_only=True)
+    trained = torch.load(run_checkpoint, weights_only=True)["model"]
     assert not {"optimizer", "scheduler", "rng", "loss"} & set(state)
     assert state["config"]["trainer"]["peak_threshold"] == pytest.approx(0.37)
-    assert shipped.stat().st_size < run_checkpoint.stat().st_size
+    assert state["release"]["weights"] == "float16"
+    for name, value in state["model"].items():   # floats halved, integer buffers (BatchNorm counts) exact
+        assert value.dtype == (torch.float16 if trained[name].is_floating_point() else trained[name].dtype), name
+    assert shipped.stat().st_size < 0.6 * run_checkpoint.stat().st_size
     detector = GraspPointDetector.from_checkpoint(shipped, localizer="voting")
     assert detector.threshold == pytest.approx(0.37)
+    loaded = detector.model.state_dict()
+    for name, value in trained.items():   # loading casts back: float32 parameters holding the rounded values
+        assert loaded[name].dtype == value.dtype, name
+        torch.testing.assert_close(loaded[name], value.half().to(value.dtype) if value.is_floating_point() else value)
     original = GraspPointDetector.from_checkpoint(run_checkpoint, localizer="voting")
     rgb, depth = np.full((48, 64, 3), 128, np.uint8), np.full((48, 64), 800.0, np.float32)
     image = detector.preprocess(rgb, depth)
     out_a, heat_a = detector.forward(image)
     out_b, heat_b = original.forward(image)
-    torch.testing.assert_close(heat_a, heat_b)   # the same weights
+    torch.testing.assert_close(heat_a, heat_b, atol=2e-2, rtol=0)   # the same model, to float16 rounding
 
 
 def test_the_registry_refuses_a_changed_file_and_names_what_is_shipped(tmp_path, run_checkpoint):
@@ -86,8 +99,25 @@ def _towel_photo():
     return image
 
 
-def test_both_detectors_are_shipped_intact_and_their_onnx_agrees():
-    assert set(read_registry()) == {"rgb", "rgbd"}
+def test_the_onnx_graph_is_exported_once_into_the_cache(tmp_path, run_checkpoint):
+    (tmp_path / "assets").mkdir()
+    _ship(tmp_path / "assets", run_checkpoint)
+    graph = pretrained_onnx("rgbd", tmp_path / "assets", cache=tmp_path / "cache")
+    assert graph.parent == tmp_path / "cache" and graph.stat().st_size > 0
+    assert sha256_of(tmp_path / "assets" / "detector_rgbd_v1.pt")[:16] in graph.name   # a new release, a new graph
+    first = graph.stat().st_mtime_ns
+    assert pretrained_onnx("rgbd", tmp_path / "assets", cache=tmp_path / "cache").stat().st_mtime_ns == first
+    assert not list((tmp_path / "cache").glob(".*tmp"))
+
+
+def test_both_detectors_are_shipped_intact_under_5_mib_and_their_onnx_agrees(tmp_path, monkeypatch):
+    from dataset_contract.resources import assets_dir
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))   # the ONNX export goes to a throwaway cache
+    registry = read_registry()
+    assert set(registry) == {"rgb", "rgbd"}
+    for record in registry.values():   # the repository's limit on a tracked file
+        assert (assets_dir() / record["checkpoint"]).stat().st_size < 5 * 2**20
     rgb = np.asarray(_towel_photo())
     depth = np.full(rgb.shape[:2], 900.0, np.float32)
     depth[95:265, 230:440] = 895.0   # the towel a few millimetres above the table
