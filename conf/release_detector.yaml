@@ -1,7 +1,7 @@
 # python -m pipeline.release_detector channels=rgbd (then channels=rgb): the detectors towelgrasp
 # ships. The demo's loop (conf/demo.yaml: simgen data, CPU model, threshold on training images,
 # held-out test set, shift suite) at a larger size, then the release into assets/: weights-only
-# checkpoint, ONNX export and the registry entry (pipeline/release_detector.py, docs/model_card.md).
+# float16 checkpoint (scored again as shipped) and the registry entry (pipeline/release_detector.py, docs/model_card.md).
 # Both detectors train on the same generated sets (data_root). Rerunning resumes every step.
 defaults:
   - demo
@@ -9,7 +9,7 @@ defaults:
   - _self_
 
 channels: rgbd           # rgbd (RGB + depth in mm) | rgb
-version: 1               # file names detector_<channels>_v<version>.{pt,onnx}
+version: 1               # file name detector_<channels>_v<version>.pt
 out: runs/detector/${channels}
 data_root: runs/detector/data
 release_dir: assets      # where the files and detectors.json are written (the package's assets)
