@@ -193,6 +193,7 @@ def main() -> None:
     rounds = args.rounds or (2 if args.quick else 3)
     repeats = args.repeats or (5 if args.quick else 15)
     torch.set_num_threads(args.threads)
+    torch.set_flush_denormal(True)  # what the Trainer does on a CPU (trainer.flush_denormal), for both sides
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     print(f"threads={torch.get_num_threads()} workers={args.workers} batch={args.batch} size={args.size} "
           f"channels={args.channels} (Faster R-CNN: rgb); steps/segment={steps} rounds={rounds} repeats={repeats}")

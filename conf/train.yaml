@@ -37,6 +37,7 @@ trainer:
   device: auto             # auto: the (local) GPU when there is one, else CPU
   amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU; bf16 opts in on CPU (AMX)
   channels_last: true      # NHWC activations (1.6x on CPU with oneDNN, the tensor-core layout on GPU)
+  flush_denormal: true     # CPU: subnormal floats as zero (x86 is 10-100x slower on them; Faster R-CNN 3.4 -> 1.0 s a step)
   resume: auto             # auto: continue from run_dir/last.pt when it exists; true: must; false: start over
   init_from: null          # checkpoint whose model weights start this run (fine-tuning)
   max_minutes: null        # time budget over all resumed segments (CPU runs)

@@ -141,6 +141,11 @@ class Trainer:
         amp: "auto", "off", "bf16" (GPU, or CPU autocast where the CPU has bf16 units) or
             "fp16" (GPU, with a GradScaler).
         channels_last: NHWC model and inputs (faster convolutions on CPU and GPU alike).
+        flush_denormal: on a CPU, treat subnormal floats as zero (process-wide,
+            ``torch.set_flush_denormal``). x86 arithmetic on subnormals is 10-100x slower,
+            and a training run makes them: Faster R-CNN's step went from 1.2 s to 3.4 s
+            after 15 steps without it, 0.9-1.0 s throughout with it (benchmarks/bench_methods.py).
+            Values below 1.2e-38 carry nothing a network can use.
     """
 
     def __init__(self, model: nn.Module, loss: nn.Module, model_config: dict[str, Any], train_set: TowelDataset,
@@ -154,9 +159,11 @@ class Trainer:
                  eval_size: tuple[int, int] | None = None,
                  best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
                  tensorboard: bool = True, channels_last: bool = True, method: Method | None = None,
-                 evaluator: Callable[..., dict[str, Any]] | None = None) -> None:
+                 evaluator: Callable[..., dict[str, Any]] | None = None, flush_denormal: bool = True) -> None:
         self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))
         self.device = pick_device(device, self.context.local_rank)
+        if flush_denormal and self.device.type == "cpu":
+            torch.set_flush_denormal(True)   # False (a no-op) where the CPU cannot
         self.amp = AmpSettings.resolve(amp, self.device)
         self.run_dir = Path(run_dir)
         self.model_config = model_config

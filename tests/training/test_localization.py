@@ -125,3 +125,17 @@ def test_localizer_and_peak_map_export_to_onnx_and_match(kind, tmp_path):
         expected_smooth, expected_peaks = module(field)
     assert abs(smooth - expected_smooth.numpy()).max() < 1e-5
     assert (peaks == expected_peaks.numpy()).mean() > 0.999
+
+
+def test_window_max_equals_max_pool_for_every_odd_window_and_small_maps():
+    import torch.nn.functional as F
+
+    from training.localization.peaks import window_max
+
+    generator = torch.Generator().manual_seed(0)
+    for shape in [(1, 1, 64, 120), (2, 1, 17, 9), (1, 1, 5, 5)]:
+        heatmap = torch.rand(*shape, generator=generator)
+        heatmap[0, 0, 0, :3] = 5.0   # a plateau at the border
+        for window in (1, 3, 5, 9, 11, 13, 21):   # 21 spans more than the 5x5 map
+            expected = F.max_pool2d(heatmap, window, stride=1, padding=window // 2)
+            assert torch.equal(window_max(heatmap, window), expected), (shape, window)

@@ -35,14 +35,30 @@ def blur(heatmap: torch.Tensor, sigma: float) -> torch.Tensor:
 
 def window_max(heatmap: torch.Tensor, window: int) -> torch.Tensor:
     """Maximum over each pixel's ``window`` x ``window`` neighbourhood (stride 1, same size),
-    exactly ``F.max_pool2d(heatmap, window, 1, window // 2)`` but separable: a 1 x window
-    then a window x 1 pool (the maximum over a square is the maximum of its row maxima),
-    3.5x faster for the 11 px window on a 256x480 map on this CPU (20 -> 6 ms)."""
-    half = window // 2
+    exactly ``F.max_pool2d(heatmap, window, 1, window // 2)`` but separable (the maximum
+    over a square is the maximum of its row maxima), and each 1-D running maximum is built
+    by doubling: log2(window) + 1 elementwise maxima of shifted views instead of a pool that
+    compares every window element. On this CPU, for the 11 px window on a 256x480 map:
+    0.3 ms, against 5.8 ms for two 1-D pools and 20 ms for the square pool."""
     if window == 1:
         return heatmap
-    rows = F.max_pool2d(heatmap, (1, window), stride=1, padding=(0, half))
-    return F.max_pool2d(rows, (window, 1), stride=1, padding=(half, 0))
+    return _running_max(_running_max(heatmap, window, -1), window, -2)
+
+
+def _running_max(values: torch.Tensor, window: int, dim: int) -> torch.Tensor:
+    """Centred running maximum of odd length ``window`` along ``dim`` (-1 or -2), padded
+    with -inf like max_pool2d; plain slicing and torch.maximum, so it traces to ONNX."""
+    half = window // 2
+    padding = (half, half, 0, 0) if dim == -1 else (0, 0, half, half)
+    out = F.pad(values, padding, value=float("-inf"))
+    span = 1   # out[i] = max(padded[i : i + span])
+    while 2 * span <= window:
+        out = torch.maximum(out.narrow(dim, 0, out.shape[dim] - span), out.narrow(dim, span, out.shape[dim] - span))
+        span *= 2
+    rest = window - span   # two overlapping spans cover the window
+    if rest:
+        out = torch.maximum(out.narrow(dim, 0, out.shape[dim] - rest), out.narrow(dim, rest, out.shape[dim] - rest))
+    return out
 
 
 def peak_map(heatmap: torch.Tensor, window: int = 11, border: int = 5,
