@@ -46,13 +46,14 @@ report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the rep
 # the demo's test set instead of generating another. Rerun alone: python -m pipeline.shift_suite
 shift_suite:
   enabled: true
-  n: 48                  # images per generated set: 12 simulated towels, 4 views each (two sets generate at a time)
+  n: 40                  # images per generated set: 10 simulated towels, 4 views each (two sets generate at a time)
   reference: in_distribution
   target_ratio: 0.9      # a set passes when its F1@20 is at least this fraction of the reference's
   sets:
     in_distribution:
       description: the training distribution with a new seed (the reference row).
       seed: 11
+      n: 60                  # every ratio divides by it: 1.5x the towels of the other sets
       overrides: [textures.split=train]
     unseen_textures:
       description: texture parameters never used in training (the demo's main test set).
@@ -70,9 +71,10 @@ shift_suite:
       seed: 14
       overrides: [textures.split=train, lights=sun]
     folded_only:
-      description: folded towels only (ViCoS classes fold_1x and fold_2x).
+      description: folded towels only (ViCoS classes fold_1x and fold_2x; a towel that missed both is simulated again).
       seed: 15
-      overrides: [textures.split=train, crumple=folded_only]   # conf/crumple/folded_only.yaml: the other 8 classes at 0
+      overrides: [textures.split=train, crumple=folded_only]   # conf/crumple/folded_only.yaml: the other 8 classes at 0, misses rejected
+      cost: 4                # 5.9 s of CPU per image (a missed fold is simulated again) against ~1.5: generated first
     kinect_v2_frame:
       description: the ViCoS Kinect V2 camera (1920x1080 intrinsics) scaled to short side 256.
       seed: 16

@@ -47,7 +47,9 @@ class ShiftSet:
 
     ``overrides`` are simgen overrides added to the demo's common overrides; ``reuse``
     names a dataset the demo generates anyway (``test``: the unseen-texture test set)
-    instead of generating another; ``n`` images from ``seed``."""
+    instead of generating another; ``n`` images from ``seed``. ``cost`` is the CPU an
+    image costs relative to a training-distribution one: sets generate costliest first,
+    so the longest does not start last."""
 
     name: str
     description: str = ""
@@ -55,6 +57,7 @@ class ShiftSet:
     seed: int = 0
     n: int = 60
     reuse: str | None = None
+    cost: float = 1.0
 
 
 @dataclass
@@ -86,14 +89,14 @@ def shift_sets_from_config(node: Mapping[str, Any]) -> list[ShiftSet]:
     sets = []
     for name, spec in (node.get("sets") or {}).items():
         spec = dict(spec or {})
-        unknown = set(spec) - {"description", "overrides", "seed", "n", "reuse"}
+        unknown = set(spec) - {"description", "overrides", "seed", "n", "reuse", "cost"}
         if unknown:
             raise ValueError(f"config key 'shift_suite.sets.{name}.{sorted(unknown)[0]}' is unknown; expected "
-                             "description, overrides, seed, n or reuse")
+                             "description, overrides, seed, n, reuse or cost")
         sets.append(ShiftSet(name=str(name), description=str(spec.get("description", "")),
                              overrides=tuple(str(o) for o in spec.get("overrides") or ()),
                              seed=int(spec.get("seed", 0)), n=int(spec.get("n", default_n)),
-                             reuse=spec.get("reuse")))
+                             reuse=spec.get("reuse"), cost=float(spec.get("cost", 1.0))))
     reference = node.get("reference")
     if reference is not None and reference not in {s.name for s in sets}:
         raise ValueError(f"shift_suite.reference={reference!r} is not one of the sets {[s.name for s in sets]}")
@@ -109,13 +112,13 @@ def run_generation(out: Path, n: int, seed: int, workers: int, overrides: Sequen
 def generate_sets(sets: Sequence[ShiftSet], roots: Mapping[str, Path], common_overrides: Sequence[str], workers: int,
                   generate_set: Callable[..., tuple[Path, float]] = run_generation
                   ) -> dict[str, tuple[Path, float] | BaseException]:
-    """Every set that is not reused, ``workers`` sets at a time with one simgen worker each:
-    a set of a few dozen images is a handful of simulated towels, and two workers on one
-    set spend much of it waiting on the last towel. Returns, by set name, (root, seconds)
-    or the exception its generation raised."""
+    """Every set that is not reused, ``workers`` sets at a time with one simgen worker each
+    and the costliest (``n`` x ``cost``) first: a set of a few dozen images is a handful of
+    simulated towels, and two workers on one set spend much of it waiting on the last
+    towel. Returns, by set name, (root, seconds) or the exception its generation raised."""
     from concurrent.futures import ThreadPoolExecutor
 
-    own = [shift for shift in sets if shift.reuse is None]
+    own = sorted((shift for shift in sets if shift.reuse is None), key=lambda shift: -shift.n * shift.cost)
     with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
         futures = {shift.name: pool.submit(generate_set, roots[shift.name], shift.n, shift.seed, 1,
                                            [*common_overrides, *shift.overrides]) for shift in own}

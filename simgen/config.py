@@ -203,6 +203,9 @@ class CrumpleConfig:
         name: 1.0 for name in ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth",
                                "3_cloth_1_table", "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")})
     max_class_retries: int = 3                    # re-plans from the laid-down state when the class is missed
+    # reject (reason class_missed) a configuration that ends, after its retries, in a class of
+    # weight 0 or in none of the ten: for sets that must hold only some classes (crumple=folded_only)
+    reject_missed_class: bool = False
     wrinkle_probability: float = 0.5             # chance of a push/twist step in a recipe
     lay_height_range_m: Range = (0.02, 0.08)      # recipes start from a towel spread out by hand
     lay_tilt_max_deg: float = 6.0

@@ -243,6 +243,8 @@ class TowelSampler:
                 state = self._classify(scene, result.folds)
                 meta["configuration"].update(state.as_meta())
                 meta["tags"]["configuration"] = state.name
+        if self.crumple.reject_missed_class and state is not None and self._class_weights.get(state.name, 0.0) <= 0:
+            return world("class_missed")
         if scene_spec.room is not None:  # static hard negatives on free table, once everything has settled
             self._place_hard_negatives(streams["room"], scene, meta)
         return world()

@@ -110,6 +110,13 @@ def test_sets_generate_side_by_side_with_one_simgen_worker_each(tmp_path):
     assert generated == {"a": (tmp_path / "a", 4.0), "b": (tmp_path / "b", 4.0)}   # the reused set is not generated
     assert sorted(calls) == [("a", 1), ("b", 1)]
 
+    calls.clear()   # one at a time: the costliest (n x cost) set starts first
+    both_running = threading.Barrier(1)
+    costly = [ShiftSet("a", n=40), ShiftSet("b", n=40, cost=4.0), ShiftSet("c", n=100)]
+    roots["c"] = tmp_path / "c"
+    generate_sets(costly, roots, [], workers=1, generate_set=fake_generate)
+    assert [name for name, _ in calls] == ["b", "c", "a"]
+
 
 def test_every_configured_set_composes_with_simgen():
     """The real check of the override names: each set's overrides, after the demo's common

@@ -122,3 +122,29 @@ def _first_accepted(sampler: TowelSampler, seed: int) -> SampleOutcome:
             if out.accepted:
                 return out
     raise AssertionError("no accepted attempt in 6")
+
+
+@pytest.mark.gl
+@pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
+def test_reject_missed_class_keeps_only_the_target_classes():
+    """crumple.reject_missed_class (the folded-only shift set): a towel that ends outside
+    the classes of nonzero weight is rejected as class_missed, never written as another class."""
+    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
+               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
+    crumple = {"mode_weights": {"targeted": 1.0}, "max_class_retries": 0,
+               "target_classes": {name: float(name == "fold_2x") for name in classes}}
+    args = dict(towel={"side_range_m": [0.24, 0.27]}, scene={"clutter": {"probability": 0.0}},
+                camera={"short_side": 96}, views_per_configuration=1)
+    strict = TowelSampler(crumple={**crumple, "reject_missed_class": True}, **args)
+    lenient = TowelSampler(crumple=crumple, **args)
+    reasons = []
+    for attempt in range(3):
+        kept, plain = strict.generate(seed=3, index=0, attempt=attempt), lenient.generate(seed=3, index=0,
+                                                                                          attempt=attempt)
+        reached = (plain.meta.get("configuration") or {}).get("class")
+        reasons.append(kept.rejection_reason)
+        if kept.accepted:
+            assert kept.meta["configuration"]["class"] == "fold_2x"
+        elif plain.accepted:   # the same physics; only the class decides
+            assert kept.rejection_reason == "class_missed" and reached != "fold_2x"
+    assert "class_missed" in reasons and None in reasons   # seed 3 shows both (other, fold_1x, then fold_2x)
