@@ -35,7 +35,9 @@ def test_sets_come_from_the_demo_config_in_order():
     assert [s.name for s in sets] == ["in_distribution", "unseen_textures", "small_towel_wide_frame",
                                       "room_furniture", "hard_light", "folded_only", "kinect_v2_frame"]
     by_name = {s.name: s for s in sets}
-    assert by_name["unseen_textures"].reuse == "test" and by_name["in_distribution"].n == node["n"]
+    assert by_name["unseen_textures"].reuse == "test" and by_name["hard_light"].n == node["n"]
+    assert by_name["in_distribution"].n > node["n"]   # every ratio divides by the reference: more towels
+    assert by_name["folded_only"].cost > 1 and by_name["hard_light"].cost == 1.0
     assert len({s.seed for s in sets if s.reuse is None}) == 6  # every generated set its own seed
     # one axis each: every set but the texture one keeps the training textures
     assert all("textures.split=train" in s.overrides for s in sets if s.reuse is None)
