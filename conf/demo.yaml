@@ -21,7 +21,7 @@ generation:
                      crumple.settle.max_time_s=6]
   # Sized to the 30-minute budget. simgen's default 4 views per simulated configuration make a
   # sample ~0.9 s of CPU with these overrides (one view each: ~2.5 s), so the 1000 + 160
-  # images take ~10 min on 2 workers, the shift suite's 6 x 48 ~4 min, and training ~14.5 min.
+  # images take ~10 min on 2 workers, the shift suite (5 x 40 + 60) ~5.5 min, and training ~14.5 min.
   train:
     n: 1000
     seed: 1
