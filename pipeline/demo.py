@@ -22,7 +22,7 @@ import json
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import hydra
 import numpy as np
@@ -192,7 +192,24 @@ def check_inputs(cfg: DictConfig) -> None:
         raise InputError(f"train_overrides: {err}") from None
 
 
+class TrainedRun(NamedTuple):
+    """What :func:`train` leaves for the evaluation: the data, the checkpoint, the clock."""
+
+    train_root: Path
+    test_root: Path
+    checkpoint: Path
+    timings: dict[str, float]
+    start: float
+
+
 def run(cfg: DictConfig) -> dict[str, Any]:
+    trained = train(cfg)
+    return evaluate_checkpoint(cfg, trained.checkpoint, Path(cfg.out), trained.train_root, trained.test_root,
+                               trained.timings, trained.start)
+
+
+def train(cfg: DictConfig) -> TrainedRun:
+    """Generate (or skip) the sets and train (or resume) the demo's model under ``cfg.out``."""
     check_inputs(cfg)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -216,14 +233,14 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                                                         f"run_dir={run_dir}"])
     train_run(train_cfg)
     timings["training (this invocation)"] = time.monotonic() - t
-    return evaluate_checkpoint(cfg, run_dir / "last.pt", out, train_root, test_root, timings, start)
+    return TrainedRun(train_root, test_root, run_dir / "last.pt", timings, start)
 
 
 def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root: Path, test_root: Path,
                         timings: dict[str, float] | None = None, start: float | None = None) -> dict[str, Any]:
     """Calibrate, evaluate and report one checkpoint into ``out`` (report.md, results.json,
     the PR curve, the gallery, the shift suite); returns the summary. The demo runs it on
-    its trained run; a detector release runs it again on the file it ships."""
+    its trained run, a detector release on the file it ships."""
     from evaluation.evaluator import json_safe
     from evaluation.overlays import write_gallery
     from evaluation.plots import plot_pr_curve

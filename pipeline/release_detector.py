@@ -6,8 +6,8 @@ stored as float16 so that a detector stays under the repository's 5 MiB file lim
 (loading casts them back to float32), with the detection threshold picked on training
 images, and an entry in the assets' registry (training.pretrained) with the file's SHA-256,
 the input the model expects, how it was trained and what the shipped file itself scored
-(evaluated again after the rounding) on the held-out set, per configuration class and on
-the shift suite. The ONNX graph is not shipped: ``training.pretrained`` exports it from the
+(the run is evaluated once, after the rounding) on the held-out set, per configuration
+class and on the shift suite. The ONNX graph is not shipped: ``training.pretrained`` exports it from the
 verified checkpoint on first use. ``GraspPointDetector.from_pretrained`` and
 ``training.predict`` read the result; docs/model_card.md describes it.
 
@@ -30,6 +30,7 @@ from dataset_contract import DatasetError
 from dataset_contract.cli import InputError, reports, run_app
 from dataset_contract.io import atomic_write_json
 from dataset_contract.resources import config_path
+from pipeline.demo import TrainedRun, evaluate_checkpoint, train
 
 #: Checkpoint entries a shipped detector keeps: enough to rebuild, preprocess and decode.
 KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "elapsed_seconds", "finished")
@@ -85,29 +86,28 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, state: dict[str, Any], res
     }
 
 
-def release(cfg: DictConfig, summary: dict[str, Any]) -> dict[str, Any]:
-    """Write the shipped file and the registry entry from the finished run under ``cfg.out``,
-    with the metrics of the shipped (float16) file, evaluated into ``cfg.out``/released.
-    ``summary`` is the training run's (pipeline.demo), for the log line only."""
-    from pipeline.demo import evaluate_checkpoint
+def release(cfg: DictConfig, trained: TrainedRun) -> dict[str, Any]:
+    """Write the shipped file from the finished run under ``cfg.out``, score that file (into
+    ``cfg.out``: report.md, results.json, the shift suite) and enter it in the registry."""
     from training.checkpoint import load_checkpoint, save_checkpoint
     from training.pretrained import REGISTRY_FORMAT, read_registry, registry_path
 
     out, folder = Path(cfg.out), Path(cfg.release_dir)
-    state = load_checkpoint(out / "train" / "last.pt")
+    state = load_checkpoint(trained.checkpoint)
     if not state.get("finished"):
-        raise InputError(f"{out / 'train' / 'last.pt'}: training has not finished its schedule (step "
+        raise InputError(f"{trained.checkpoint}: training has not finished its schedule (step "
                          f"{state.get('step')} of {state.get('total_steps')}); rerun to continue it")
     checkpoint = folder / f"detector_{cfg.channels}_v{int(cfg.version)}.pt"
     release_info = {"name": cfg.channels, "version": int(cfg.version)}
-    save_checkpoint(checkpoint, release_state(state, float(summary["threshold"]), release_info))
-    # The rounded weights are scored again, threshold included, so the registry describes the shipped file.
-    data = Path(cfg.data_root)
-    shipped = evaluate_checkpoint(cfg, checkpoint, out / "released", data / "train", data / "test")
+    # The float16 file itself is scored, its threshold picked on training images; then the
+    # threshold is stored with it, so the registry describes exactly what ships.
+    run_threshold = float(((state.get("config") or {}).get("trainer") or {}).get("peak_threshold", 0.1))
+    save_checkpoint(checkpoint, release_state(state, run_threshold, release_info))
+    shipped = evaluate_checkpoint(cfg, checkpoint, out, trained.train_root, trained.test_root, trained.timings,
+                                  trained.start)
     threshold = float(shipped["threshold"])
     save_checkpoint(checkpoint, release_state(state, threshold, release_info))
-    print(f"[release] F1@20px {summary['f1@20px']:.4f} (float32 run) -> {shipped['f1@20px']:.4f} (float16 file)")
-    results = json.loads((out / "released" / "results.json").read_text())
+    results = json.loads((out / "results.json").read_text())
     shift = {name: f1 for name, f1 in (shipped.get("shift_f1@20px") or {}).items()}
     entry = registry_entry(cfg, checkpoint, state, results, shift, threshold)
     detectors = read_registry(folder)
@@ -118,12 +118,9 @@ def release(cfg: DictConfig, summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def run(cfg: DictConfig) -> dict[str, Any]:
-    from pipeline.demo import run as demo_run
-
     if str(cfg.channels) not in ("rgb", "rgbd"):
         raise InputError(f"channels={cfg.channels}: must be rgb or rgbd")
-    summary = demo_run(cfg)
-    return release(cfg, summary)
+    return release(cfg, train(cfg))
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="release_detector")

@@ -15,8 +15,7 @@ REJECTION_REASONS = (
     "not_settled",       # still moving when the simulated-time budget ran out
     "off_table",         # the towel (or part of it) left the table top
     "no_towel_in_view",  # the camera sees (almost) none of the towel
-    "not_a_vicos_class",  # settled in none of the ten ViCoS configurations (simgen.vicos_standin only)
-    "class_missed",      # ended outside the target classes (crumple.reject_missed_class)
+    "class_missed",      # ended outside the target classes (crumple.reject_missed_class; the ViCoS stand-in)
 )
 
 

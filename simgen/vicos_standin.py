@@ -17,8 +17,9 @@ the validator, the shipped splits, ``make reproduce-table2``) runs on it unchang
   :data:`dataset_contract.configurations.CONFIGURATION_CLASSES`), so classes come out
   balanced as in ViCoS. Its file name records what was reached, not what was aimed at:
   ``image_<j>_view<V>_ls<L>_camera0.jpg`` with ``V // 2`` the class index of the settled
-  towel and ``V`` odd when clutter was placed; a sample that settles in none of the ten
-  classes is rejected and retried (rejection ``not_a_vicos_class``). ``L`` indexes the
+  towel and ``V`` odd when clutter was placed; a sample that settles in none of the
+  aimed-at classes is rejected before it is rendered and simulated again (simgen's
+  ``crumple.reject_missed_class``, rejection ``class_missed``). ``L`` indexes the
   light draw (:func:`lighting_index`).
 * The Kinect V2 frame (``camera=kinect_v2``) at ``short_side`` (455x256 by default), depth
   ``.npy`` in millimetres, one ``annotations.json`` per background keyed
@@ -124,6 +125,9 @@ class StandinSampler(TowelSampler):
     def __init__(self, folders: Sequence[Sequence[str]], cloth_textures: dict[str, Any],
                  background_textures: dict[str, str], **groups: Any) -> None:
         super().__init__(**groups)
+        # The file name encodes the class reached, so a towel that settles in none of the aimed-at
+        # classes is rejected (class_missed) before it is rendered, and simulated again.
+        self.crumple = dataclasses.replace(self.crumple, reject_missed_class=True)
         self.folders = [(str(bg), str(cloth)) for bg, cloth in folders]
         if not self.folders:
             raise ConfigError("config keys 'backgrounds' and 'cloths' must name at least one folder")
@@ -192,10 +196,7 @@ class StandinSampler(TowelSampler):
             self.towel, self.texture_source = self._base_towel, self._base_textures
         if not out.accepted:
             return out
-        reached = (out.meta.get("configuration") or {}).get("class")
-        if reached not in CONFIGURATION_CLASSES:
-            return SampleOutcome(accepted=False, rejection_reason="not_a_vicos_class", meta=out.meta,
-                                 timing=out.timing)
+        reached = out.meta["configuration"]["class"]   # one of the aimed-at classes (reject_missed_class)
         k, j = self.place(index)
         view = 2 * CONFIGURATION_CLASSES.index(reached) + (1 if out.meta.get("clutter") else 0)
         lighting = lighting_index(out.meta["lights"])

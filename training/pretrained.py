@@ -92,7 +92,10 @@ def entry(name: str, folder: str | Path | None = None) -> dict[str, Any]:
 
 def pretrained_checkpoint(name: str, folder: str | Path | None = None) -> Path:
     """The verified checkpoint file of shipped detector ``name`` ("rgb" or "rgbd")."""
-    record = entry(name, folder)
+    return _verified_checkpoint(entry(name, folder), folder)
+
+
+def _verified_checkpoint(record: dict[str, Any], folder: str | Path | None) -> Path:
     return verified_file(Path(folder or assets_dir()) / record["checkpoint"], record["sha256"])
 
 
@@ -107,7 +110,7 @@ def pretrained_onnx(name: str, folder: str | Path | None = None, cache: str | Pa
     from training.export_onnx import export_onnx
 
     record = entry(name, folder)
-    checkpoint = pretrained_checkpoint(name, folder)
+    checkpoint = _verified_checkpoint(record, folder)
     graph = Path(cache or cache_dir()) / f"{checkpoint.stem}-{record['sha256'][:16]}.onnx"
     if not graph.is_file():  # export_onnx writes it atomically, so a file that is there is whole
         try:

@@ -4,7 +4,7 @@ header: |-
   python -m pipeline.release_detector (make detectors): build a detector that towelgrasp ships.
   Runs the demo's loop at a larger size (simgen data, CPU model, threshold picked on training
   images, held-out test set, shift suite), then writes assets/detector_<channels>_v<version>.pt
-  (float16 weights only, scored again as shipped into <out>/released) and the entry in
+  (float16 weights only; that file is what gets scored, into <out>) and the entry in
   assets/detectors.json with its SHA-256 and the scores. The ONNX graph is exported on first
   use, not shipped. Resumes when rerun; ships only a run that finished its schedule.
   Config: conf/release_detector.yaml; see docs/model_card.md.
