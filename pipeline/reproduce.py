@@ -30,7 +30,7 @@ budgets) and finds or generates the synthetic pretraining set itself
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,23 @@ class Row:
     @property
     def run_name(self) -> str:
         return next((o.split("=", 1)[1] for o in self.finetune_overrides if o.startswith("name=")), self.experiment)
+
+    @property
+    def method(self) -> str:
+        return next((o.split("=", 1)[1] for o in self.finetune_overrides if o.startswith("method=")), "cedirnet")
+
+    def at_scale(self, models: Mapping[str, str]) -> Row:
+        """This row with its method's model at a scale (``models``: method -> conf/model
+        option, e.g. MobileNetV2 at CPU scale); a method the scale does not name keeps its own."""
+        model = models.get(self.method)
+        if model is None:
+            return self
+
+        def swap(overrides: Sequence[str]) -> tuple[str, ...]:
+            return tuple(f"model={model}" if o.startswith("model=") else o for o in overrides)
+
+        pretrain = None if self.pretrain_overrides is None else swap(self.pretrain_overrides)
+        return Row(self.name, self.experiment, pretrain, swap(self.finetune_overrides))
 
     @property
     def pretrain_name(self) -> str:
@@ -341,7 +358,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     for row in TABLES[cfg.table]:
         checkpoint = Path(checkpoints[row.run_name]) if row.run_name in checkpoints else None
         if checkpoint is None:
-            stages = plan_row(row, runs_root, dataset_root, list(cfg.train_overrides), pretrain_extra, finetune_extra)
+            stages = plan_row(row.at_scale(scale.get("models") or {}), runs_root, dataset_root,
+                              list(cfg.train_overrides), pretrain_extra, finetune_extra)
             for run_dir, overrides in stages:
                 done = run_finished(run_dir)
                 plan.append({"row": row.name, "run_dir": str(run_dir), "finished": done,

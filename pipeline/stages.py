@@ -5,6 +5,7 @@ split, and pick the detection threshold on training images (never on a test set)
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
@@ -17,19 +18,34 @@ from typing import Any
 import numpy as np
 
 from dataset_contract.io import atomic_write_json
+from dataset_contract.resources import config_dir
 
 DONE_MARKER = ".demo_generation.json"
 
 
+def generator_identity() -> dict[str, str]:
+    """What decides a set's content besides the request: simgen's version and the configs its
+    groups come from. A marker written under another version or other configs is not trusted:
+    simgen then runs, and either resumes (nothing changed for it) or refuses the folder."""
+    from simgen.version import GENERATOR_VERSION
+
+    root = config_dir()
+    digest = hashlib.sha256()
+    for file in sorted(root.rglob("*.yaml")):
+        digest.update(file.relative_to(root).as_posix().encode() + b"\0" + file.read_bytes())
+    return {"generator_version": GENERATOR_VERSION, "configs_sha256": digest.hexdigest()[:16]}
+
+
 def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str],
              capture_errors: bool = False) -> tuple[Path, float]:
-    """Run ``python -m simgen`` unless this exact request already finished (marker file);
-    returns (dataset root, wall seconds the generation took when it ran).
+    """Run ``python -m simgen`` unless this exact request already finished under this
+    generator and these configs (marker file, see :func:`generator_identity`); returns
+    (dataset root, wall seconds the generation took when it ran).
 
     simgen itself resumes an interrupted run (finished samples are skipped). With
     ``capture_errors`` simgen's stderr is collected (and echoed afterwards), so that a
     failure (subprocess.CalledProcessError) carries the message the report shows."""
-    request = {"n": n, "seed": seed, "overrides": list(overrides)}
+    request = {"n": n, "seed": seed, "overrides": list(overrides), **generator_identity()}
     marker = out / DONE_MARKER
     if marker.is_file():
         recorded = json.loads(marker.read_text())

@@ -176,6 +176,11 @@ class SettleConfig:
     clutter_tolerance: float = 1e-5
     explode_speed_m_s: float = 25.0
     penetration_tolerance_m: float = 0.006
+    # a state past that tolerance is settled again with stiff contacts before it is rejected
+    # (CrumpleSimulation._rescue_penetration); rescue_max_time_s 0: reject at once
+    rescue_max_time_s: float = 0.6
+    rescue_timestep_s: float = 0.0025
+    rescue_solref_timeconst_s: float = 0.005
     # a targeted try is judged (and a miss abandoned) once every vertex is slower than this,
     # or this long after its last step: the flap must have landed, not the towel settled
     check_speed_m_s: float = 0.05

@@ -29,6 +29,8 @@ import numpy as np
 from dataset_contract.io import atomic_write_json
 from dataset_contract.reader import ANNOTATIONS_FILE, MANIFEST_FILE, read_json
 from dataset_contract.writer import rebuild_index, sample_paths
+from simgen.config import ConfigError
+from simgen.version import GENERATOR_VERSION
 
 #: Folders a sample's files live in (the writer's layout) and our bookkeeping folders.
 SAMPLE_FOLDERS = ("rgb", "depth", "mask", "instance", "meta")
@@ -101,22 +103,29 @@ def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def check_compatible(root: Path, sample_config: dict[str, Any]) -> None:
-    """Refuse to mix samples made with different settings into one dataset folder.
+    """Refuse to mix samples made with different settings, or by another generator version,
+    into one dataset folder: resuming it would leave a set that no single config describes.
 
-    Raises ValueError naming the differing keys, e.g. ``seed`` or ``sampler.towel.mass``.
+    Raises ConfigError (a ValueError; the CLI prints it as one line) naming the differing
+    keys, e.g. ``seed`` or ``sampler.towel.mass``, or the two versions.
     """
     manifest_file = root / MANIFEST_FILE
     if not manifest_file.is_file():
         return
     manifest = read_json(manifest_file)
+    made_by = manifest.get("generator_version")
+    if made_by is not None and made_by != GENERATOR_VERSION:
+        raise ConfigError(f"{root}: this folder holds samples made by {made_by}, not by this {GENERATOR_VERSION} "
+                          "(the same seed and config now give other samples); use another out= or delete the "
+                          "folder to generate it again")
     theirs = manifest.get("sample_config")
     if theirs is None or manifest.get("config_fingerprint") == config_fingerprint(sample_config):
         return
     ours_flat, theirs_flat = _flatten(sample_config), _flatten(theirs)
     differing = sorted(k for k in ours_flat.keys() | theirs_flat.keys() if ours_flat.get(k) != theirs_flat.get(k))
     shown = ", ".join(differing[:8]) + (" ..." if len(differing) > 8 else "")
-    raise ValueError(f"{root}: this folder holds samples generated with different settings "
-                     f"(differs at: {shown}); use another out= or the same settings")
+    raise ConfigError(f"{root}: this folder holds samples generated with different settings "
+                      f"(differs at: {shown}); use another out= or the same settings")
 
 
 @contextlib.contextmanager

@@ -336,6 +336,44 @@ class CrumpleSimulation:
         return bool((np.abs(pos[:, :2] - centre) > self._half[None]).any())
 
     def _final_check(self) -> str | None:
+        """A rejection reason for the settled state, or None. A towel that sank into the table
+        or into itself is first pushed out (:meth:`_rescue_penetration`): cheaper than
+        simulating the sample again, which is what a rejection costs."""
+        reason = self._judge()
+        if reason == "penetration" and self.cfg.settle.rescue_max_time_s > 0:
+            reason = self._rescue_penetration() or self._judge()
+        return reason
+
+    def _rescue_penetration(self) -> str | None:
+        """Settle again with stiff contacts and a short step, then restore the settings.
+
+        Measured on the default config (seed 7, simgen 2.3): 52 of 460 attempts (11 %) ended
+        with cloth vertices 3-9 mm inside the table under a stack of layers, where the soft
+        contact (a 15 ms time constant at 7.5 ms steps) gives way; a 2.5 ms step with a 5 ms
+        time constant pushed all 8 of 8 such states back out (cloth 1-2 mm above the top)
+        in 0.2-1.0 s of CPU. Returns a rejection reason when the rescue itself fails."""
+        m, settle = self.model, self.cfg.settle
+        saved = (m.opt.timestep, m.geom_solref.copy(), m.flex_solref.copy())
+        m.opt.timestep = min(m.opt.timestep, settle.rescue_timestep_s)
+        m.geom_solref[:, 0] = np.minimum(m.geom_solref[:, 0], settle.rescue_solref_timeconst_s)
+        m.flex_solref[:, 0] = np.minimum(m.flex_solref[:, 0], settle.rescue_solref_timeconst_s)
+        self._still, self._snapshot = 0, None
+        t_end = self.data.time + settle.rescue_max_time_s
+        try:
+            while not self._settled():
+                if self.data.time > t_end:
+                    return "penetration"
+                self._step()
+        except _Unstable as err:
+            return err.reason
+        finally:
+            m.opt.timestep = saved[0]
+            m.geom_solref[:] = saved[1]
+            m.flex_solref[:] = saved[2]
+            self._still, self._snapshot = 0, None
+        return None
+
+    def _judge(self) -> str | None:
         pos = self.cloth.positions(self.data)
         if self._outside_table(pos):
             return "off_table"

@@ -76,6 +76,9 @@ _STREAMS = ("towel", "textures", "clutter", "lights", "crumple", "camera", "effe
 #: gives the very samples of a run without views.
 _VIEW_STREAMS = ("textures", "lights", "camera", "effects", "room")
 
+#: 1 / golden ratio: the step of the low-discrepancy sequence behind target_class.
+_INVERSE_GOLDEN_RATIO = (5 ** 0.5 - 1) / 2
+
 
 class _Laps:
     """CPU seconds per stage, added up between calls to :meth:`lap`."""
@@ -389,12 +392,21 @@ class TowelSampler:
                              self.render.visibility_depth_tolerance_m, self.render.visibility_pixel_radius)
 
     def target_class(self, seed: int, index: int) -> str:
-        """The configuration class sample ``index`` aims at; the same for every attempt of the index,
-        so physics rejections cannot tilt the class distribution."""
+        """The configuration class configuration ``index`` aims at; the same for every attempt,
+        so physics rejections cannot tilt the class distribution.
+
+        Stratified, not drawn independently: configuration c takes the class whose share of
+        the weights' cumulative distribution holds u_c = frac(offset + c / golden ratio), the
+        offset drawn from the seed. That sequence fills [0, 1) evenly at every length, so any
+        N consecutive configurations (a small set, a shard's run) aim at each class within
+        about one configuration of its share; independent draws miss by sqrt(N p) (a
+        60-configuration set at ten uniform classes: one class aimed at once, another 16 times)."""
         names = sorted(self._class_weights)
-        weights = np.array([self._class_weights[n] for n in names])
-        rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(index), 2**32 - 1, 7]))
-        return names[rng.choice(len(names), p=weights / weights.sum())]
+        weights = np.array([self._class_weights[n] for n in names], dtype=np.float64)
+        offset = np.random.default_rng(np.random.SeedSequence([int(seed), 2**32 - 1, 7])).random()
+        u = (offset + int(index) * _INVERSE_GOLDEN_RATIO) % 1.0
+        cumulative = np.cumsum(weights) / weights.sum()
+        return names[min(int(np.searchsorted(cumulative, u, side="right")), len(names) - 1)]
 
     def _classify(self, scene: Scene, folds: int) -> ConfigurationState:
         cloth = scene.cloth

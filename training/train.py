@@ -169,6 +169,7 @@ class Trainer:
         self.model_config = model_config
         self.config = config or {}
         self.train_set, self.val_set = train_set, val_set
+        self.train_digest = train_set.content_digest()  # checked on resume, see _resume
         self.epochs, self.batch_size, self.seed = int(epochs), int(batch_size), int(seed)
         self.max_minutes, self.max_steps = max_minutes, max_steps
         self.validate_every_epochs = validate_every_epochs
@@ -250,6 +251,11 @@ class Trainer:
             raise CheckpointError(path, f"the run planned {state['total_steps']} steps but this config plans "
                                         f"{self.total_steps} (epochs, batch size or dataset changed); use a new "
                                         "run_dir or resume=false")
+        trained_on = state.get("data", {}).get("train_digest")
+        if trained_on not in (None, self.train_digest):
+            raise CheckpointError(path, f"this run trained on other data than {self.train_set.root} holds now "
+                                        "(samples regenerated, relabelled or replaced since); use a new run_dir "
+                                        "or resume=false")
         self.optimizer.load_state_dict(state["optimizer"])
         self.scheduler.load_state_dict(state["scheduler"])
         if state["scaler"]:
@@ -275,7 +281,7 @@ class Trainer:
             "data": {"size": list(self.train_set.size), "size_order": SIZE_ORDER,  # (width, height)
                      "channels": self.train_set.channels, "max_depth_m": self.train_set.max_depth_m,
                      "depth_encoding": self.train_set.depth_encoding,
-                     "resize": self.train_set.resize},
+                     "resize": self.train_set.resize, "train_digest": self.train_digest},
         }
 
     def save(self, name: str = LAST) -> None:

@@ -43,5 +43,8 @@ settle:
   clutter_tolerance: 1.0e-5
   explode_speed_m_s: 25.0
   penetration_tolerance_m: 0.006
+  rescue_max_time_s: 0.6          # a sunken towel is settled again with stiff contacts (2.5 ms steps, 5 ms
+  rescue_timestep_s: 0.0025       # time constant) for up to this long before it is rejected; 0: reject at once
+  rescue_solref_timeconst_s: 0.005
   check_speed_m_s: 0.05           # a targeted try is judged once every vertex is slower than this ...
   check_after_max_s: 0.4          # ... or this long after its last step (a miss is then re-planned)

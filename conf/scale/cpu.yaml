@@ -26,6 +26,11 @@ scale:
              "data.train.geometric={_target_:training.data.GeometricAugmentation}", data.val=null,
              optim.optimizer.lr=5.0e-4, trainer.epochs=10, trainer.max_minutes=3, trainer.num_workers=1,
              trainer.eval_size=null, trainer.checkpoint_every_steps=100, trainer.image_log_every_steps=0]
+  # Each method's CPU-scale model (conf/model/), in place of its row's paper-scale one: the
+  # offline ImageNet MobileNetV2 for every method, as in make compare.
+  models: {cedirnet: mobilenetv2, heatmap: heatmap_mobilenetv2, centernet: centernet_mobilenetv2,
+           faster_rcnn: faster_rcnn_mobilenetv2, detr: detr_mobilenetv2,
+           deformable_detr: deformable_detr_mobilenetv2}
   # The synthetic pretraining set: the demo's training set (make demo) when it holds >= n images,
   # else n images generated into fallback (resumable), with the demo's generation settings and
   # the training texture bins (the stand-in uses the held-out test bins).

@@ -6,4 +6,5 @@ scale:
   name: paper
   pretrain: []            # added to every synthetic-pretraining run (before train_overrides and the row's own)
   finetune: []            # added to every fine-tuning run
+  models: {}              # method -> conf/model option replacing its row's model ({}: the rows' own)
   pretraining_data: null  # null: synthetic_root as conf/train.yaml or train_overrides set it

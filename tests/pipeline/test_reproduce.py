@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 from pipeline_helpers import CONF, make_trainer, single_thread  # noqa: F401
 
 from dataset_contract import DatasetError
@@ -124,3 +125,20 @@ def test_dry_run_without_finished_runs_says_what_is_missing_and_how_to_make_it(t
     assert f"# -> {tmp_path / 'runs' / 'finetune_vicos'}" in printed
     assert (f"python -m pipeline.reproduce table=table3 dataset_root={vicos_tree.root} runs_root={tmp_path / 'runs'}"
             " (without dry_run=true)") in printed
+
+
+def test_table4_at_cpu_scale_gives_every_method_the_offline_mobilenetv2(tmp_path, vicos_tree):
+    """scale=cpu swaps each row's paper-scale model for its method's MobileNetV2 one (the rows
+    name ConvNeXt-B, ResNeXt-101 and ResNet-50, none of which has offline weights here)."""
+    from pipeline_helpers import compose_config
+
+    result = reproduce([f"dataset_root={vicos_tree.root}", f"runs_root={tmp_path / 'runs'}", "dry_run=true",
+                        f"out={tmp_path / 'out'}", "table=table4", "scale=cpu",
+                        f"scale.pretraining_data.root={tmp_path / 'no_demo_here'}"])
+    commands = [step["command"] for step in result["plan"] if step["command"] is not None]
+    assert len(commands) == 2 * 7  # seven rows, each pretrained then fine-tuned
+    for command in commands:
+        cfg = compose_config("train", command.split()[3:])
+        model = OmegaConf.to_container(cfg.model)
+        assert "mobilenetv2" in str(model.get("encoder", model.get("backbone"))), command
+        assert cfg.data.size == 256 and cfg.data.resize == "short_side"

@@ -69,3 +69,28 @@ def test_not_settled_within_budget_is_a_rejection_not_an_error():
     cfg = parse_section(CrumpleConfig, {"settle": {"max_time_s": 0.2}}, "crumple")
     result = CrumpleSimulation(scene, cfg).run(np.random.default_rng(0), "drop")
     assert not result.ok and result.reason == "not_settled"
+
+
+def test_a_towel_sunk_into_the_table_is_pushed_out_not_rejected():
+    """Layers pressing the bottom one 3-9 mm into the table (the soft contact giving way) were
+    11 % of the default config's attempts: the final check settles such a state again with
+    stiff contacts, and rejects it as before only with the rescue switched off."""
+    import mujoco
+
+    def sunk(rescue_s: float):
+        sampler, scene = _scene()
+        cfg = parse_section(CrumpleConfig, {"settle": {"rescue_max_time_s": rescue_s}}, "crumple")
+        sim = CrumpleSimulation(scene, cfg, (0.0, 0.0))
+        assert sim.run(np.random.default_rng(0), "flat").ok
+        positions = scene.cloth.positions(scene.data).copy()
+        positions[:, 2] -= 0.008  # the whole towel 8 mm down: its vertices 5 mm inside the table
+        scene.cloth.set_positions(scene.data, positions)
+        mujoco.mj_forward(scene.model, scene.data)
+        timestep = scene.model.opt.timestep
+        reason = sim._final_check()
+        assert scene.model.opt.timestep == timestep  # the rescue's settings are undone
+        return reason, scene.cloth.positions(scene.data)[:, 2]
+
+    assert sunk(0.0)[0] == "penetration"
+    reason, z = sunk(0.6)
+    assert reason is None and z.min() > 0.0

@@ -26,6 +26,7 @@ from simgen.dataset_index import (
 )
 from simgen.finalize import finalize_dataset
 from simgen.runner import shard_indices
+from simgen.version import GENERATOR_VERSION
 
 SAMPLE_CONFIG = {"seed": 0, "sampler": {"_target_": "x.Y", "towel": {"mass": 0.1}}}
 
@@ -113,6 +114,16 @@ def test_mixing_settings_in_one_folder_is_refused_naming_the_key(tmp_path):
     changed = {"seed": 0, "sampler": {"_target_": "x.Y", "towel": {"mass": 0.2}}}
     with pytest.raises(ValueError, match=r"sampler\.towel\.mass"):
         check_compatible(tmp_path, changed)
+
+
+def test_a_folder_made_by_another_generator_version_is_refused(tmp_path):
+    """Same seed and config, other code: resuming would mix samples of two generators."""
+    _write(tmp_path, 0)
+    refresh_index(tmp_path, {**_base(), "generator_version": GENERATOR_VERSION})
+    check_compatible(tmp_path, SAMPLE_CONFIG)  # this version: fine
+    refresh_index(tmp_path, {**_base(), "generator_version": "simgen-0.9.0"})
+    with pytest.raises(ValueError, match=r"made by simgen-0\.9\.0"):
+        check_compatible(tmp_path, SAMPLE_CONFIG)
 
 
 def _rebuild_many(root, rounds):

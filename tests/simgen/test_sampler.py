@@ -148,3 +148,24 @@ def test_reject_missed_class_keeps_only_the_target_classes():
         elif plain.accepted:   # the same physics; only the class decides
             assert kept.rejection_reason == "class_missed" and reached != "fold_2x"
     assert "class_missed" in reasons and None in reasons   # seed 3 shows both (other, fold_1x, then fold_2x)
+
+
+def test_aimed_classes_stay_at_their_shares_in_any_run():
+    """target_class is stratified: 60 configurations at ten equal weights aim at each class
+    6 +- 1 times, also in a later run of 60 (a shard, a dataset extended with start=), and
+    unequal weights get their shares; the seed moves the sequence."""
+    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
+               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
+    uniform = TowelSampler(crumple={"target_classes": {name: 1.0 for name in classes}})
+    for start in (0, 60, 1000):
+        aimed = [uniform.target_class(7, c) for c in range(start, start + 60)]
+        counts = {name: aimed.count(name) for name in classes}
+        assert all(5 <= n <= 7 for n in counts.values()), counts
+    assert [uniform.target_class(8, c) for c in range(20)] != [uniform.target_class(7, c) for c in range(20)]
+    weights = {name: 1.0 for name in classes} | {"1_cloth_1_table_crumpled": 1.8, "fold_2x": 2.2}
+    weighted = TowelSampler(crumple={"target_classes": weights})
+    aimed = [weighted.target_class(0, c) for c in range(240)]
+    for name, weight in weights.items():
+        assert abs(aimed.count(name) - 240 * weight / sum(weights.values())) <= 1.5, name
+    uniform.close()
+    weighted.close()

@@ -331,3 +331,18 @@ def test_cache_of_mixed_aspect_frames_gives_the_uncached_items(tmp_path):
             torch.testing.assert_close(b["image"], a["image"], atol=2e-3, rtol=0)  # depth stored as float16
             torch.testing.assert_close(c["image"], b["image"], atol=0, rtol=0)
             torch.testing.assert_close(b["corners"], a["corners"])
+
+
+def test_cache_serves_a_regenerated_dataset_its_new_pixels(tmp_path):
+    """A dataset written again in place keeps its keys; the cache must notice the new files."""
+    from fixtures.shapes import write_shapes_dataset
+
+    root = tmp_path / "shapes"
+    args = {"size": 32, "channels": "rgbd", "cache_dir": tmp_path / "cache"}
+    write_shapes_dataset(root, count=2, size=32, seed=0)
+    before = TowelDataset(root, **args)[0]["image"]
+    write_shapes_dataset(root, count=2, size=32, seed=1)
+    after = TowelDataset(root, **args)[0]["image"]
+    plain = TowelDataset(root, size=32, channels="rgbd")[0]["image"]
+    assert not torch.equal(before, after)
+    torch.testing.assert_close(after, plain, atol=2e-3, rtol=0)  # depth is cached as float16

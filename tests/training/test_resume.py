@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 import torch
 from fixtures.shapes import write_shapes_dataset
@@ -50,6 +52,19 @@ def test_resume_refuses_a_different_model(tmp_path, root):
         make_trainer(tmp_path / "run", root, model_config=tiny_model_config(separate_heads=False))
     with pytest.raises(CheckpointError, match="planned"):
         make_trainer(tmp_path / "run", root, epochs=7)
+
+
+def test_resume_refuses_regenerated_data(tmp_path, root):
+    """Same keys, same count, other content (a dataset made again in place): the finished
+    or half-finished run must not be continued, nor reported as trained on it."""
+    make_trainer(tmp_path / "run", root, max_steps=1).fit()
+    make_trainer(tmp_path / "run", root)  # unchanged data: resumes
+    regenerated = write_shapes_dataset(tmp_path / "regenerated", count=12, size=40, seed=99)
+    shutil.rmtree(root)
+    shutil.copytree(regenerated, root)
+    with pytest.raises(CheckpointError, match="other data"):
+        make_trainer(tmp_path / "run", root)
+    assert make_trainer(tmp_path / "run", root, resume=False).step == 0
 
 
 def test_resume_errors_name_the_file(tmp_path, root):

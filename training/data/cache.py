@@ -33,13 +33,17 @@ CACHE_VERSION = 1
 
 
 def cache_fingerprint(root: Path, keys: Sequence[str], shape: tuple[int, int], with_depth: bool,
-                      max_depth_m: float, depth_encoding: str = "absolute", resize: str = "stretch") -> str:
+                      max_depth_m: float, depth_encoding: str = "absolute", resize: str = "stretch",
+                      file_stamps: Sequence[Sequence[int]] | None = None) -> str:
     """The cache folder's name: a hash of what the cached inputs depend on. ``shape`` is
     the configured input's array shape (height, width) (the dataset's size, (width,
-    height), turned round); it is hashed under the key "size", as before, so existing
-    caches keep their names."""
+    height), turned round); it is hashed under the key "size". ``file_stamps`` (each
+    sample's file sizes and modification times) make a regenerated dataset, same keys and
+    all, get a cache of its own."""
     description = {"version": CACHE_VERSION, "root": str(Path(root).resolve()), "keys": list(keys),
                    "size": list(shape), "depth": with_depth, "max_depth_m": max_depth_m}
+    if file_stamps is not None:
+        description["file_stamps"] = [list(stamp) for stamp in file_stamps]
     if depth_encoding != "absolute":  # keeps the names of existing absolute-depth caches
         description["depth_encoding"] = depth_encoding
     if resize != "stretch":  # likewise for existing stretched caches

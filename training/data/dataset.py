@@ -14,6 +14,8 @@ scaled to the input. Two resize modes (``resize``, see training.data.transforms)
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -51,6 +53,12 @@ def resolve_split(split: str | Mapping[str, Any] | Split | None) -> Split | None
     if isinstance(split, str):
         return load_split(split)
     return split_from_config(dict(split))
+
+
+def file_stamp(path: Path) -> tuple[int, int]:
+    """(size, modification time in ns): how a cache tells that a file was rewritten."""
+    status = path.stat()
+    return int(status.st_size), int(status.st_mtime_ns)
 
 
 class TowelDataset(Dataset):
@@ -139,6 +147,20 @@ class TowelDataset(Dataset):
         if cache_dir is not None:
             self.cache = self._open_cache(Path(cache_dir))
 
+    def content_digest(self) -> str:
+        """A portable identity of what this dataset serves: each sample's key, labels and file
+        sizes (no paths or times, so a copied dataset matches its original). A checkpoint
+        records it, so that resuming a run on regenerated data is refused instead of
+        silently finishing one model on two datasets."""
+        digest = hashlib.sha256()
+        for sample in self.samples:
+            sizes = [sample.rgb_path.stat().st_size]
+            if self.use_depth:
+                sizes.append(sample.depth_path.stat().st_size)
+            digest.update(json.dumps([sample.key, sizes]).encode())
+            digest.update(np.ascontiguousarray(sample.points, dtype=np.float64).tobytes())
+        return digest.hexdigest()[:16]
+
     def frame_shape(self, index: int, original_shape: tuple[int, int] | None = None) -> tuple[int, int]:
         """Array shape (height, width) of sample ``index``'s whole resized frame (that of
         ``size`` under stretch). The original shape comes from the cache or the image
@@ -192,8 +214,11 @@ class TowelDataset(Dataset):
 
     def _open_cache(self, cache_dir: Path) -> ResizedImageCache:
         keys = [s.key for s in self.samples]
+        # modification times too: a cache never serves the pixels of files since rewritten
+        stamps = [list(file_stamp(s.rgb_path)) + (list(file_stamp(s.depth_path)) if self.use_depth else [])
+                  for s in self.samples]
         name = cache_fingerprint(self.root, keys, size_to_shape(self.size), self.use_depth, self.max_depth_m,
-                                 self.depth_encoding, self.resize)
+                                 self.depth_encoding, self.resize, stamps)
         cache = ResizedImageCache(cache_dir / name)
         # (N, 2) (height, width) rows; the file keeps its name so existing caches stay valid
         shapes_file = cache.folder / "original_sizes.npy"
