@@ -13,7 +13,9 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
     forward + loss + backward + optimiser step of the same model on one batch already in
     memory (same batch size, memory format and method code). The loader's start-up, once
     per ``fit()``, is separated out as in bench_training.py: step = (T_N - T_1) / (N - 1).
-    Target: <= 1.10.
+    Each round times the bare step and then the loop; the figure is the median of the
+    rounds' ratios, printed with their range (this machine's speed drifts 10-15 % between
+    rounds, which a ratio of medians over all rounds would mix in). Target: <= 1.10.
 (b) Inference from a full-HD frame: ``GraspPointDetector.predict`` on a 1920x1080 RGB
     (+ depth for RGB-D) frame (resize, normalisation, forward, decoding, mapping back)
     against the bare forward of the same network on the already prepared input at the
@@ -126,8 +128,12 @@ def bench_training(method: str, root: Path, workdir: Path, steps: int, rounds: i
         one, many = timed_segment(1), timed_segment(steps)
         loop_times.append((many - one) / (steps - 1))
         startups.append(one - loop_times[-1])
+    # each round's ratio from its own adjacent timings: the machine's speed drifts by 10-15 %
+    # between rounds, so a ratio of medians taken over all rounds mixes two speeds
+    ratios = [loop / bare for loop, bare in zip(loop_times, bare_times)]
     return {"bare_step_s": statistics.median(bare_times), "loop_step_s": statistics.median(loop_times),
-            "startup_s": statistics.median(startups)}
+            "startup_s": statistics.median(startups), "ratio": statistics.median(ratios),
+            "ratio_range": (min(ratios), max(ratios))}
 
 
 def bench_inference(method: str, workdir: Path, repeats: int, size: int, channels: str,
@@ -207,9 +213,11 @@ def main() -> None:
             if not args.skip_training:
                 t = bench_training(method, root, workdir, steps, rounds, args.size, args.batch, args.workers,
                                    args.channels)
-                row["train"] = t["loop_step_s"] / t["bare_step_s"]
+                row["train"] = t["ratio"]
+                low, high = t["ratio_range"]
                 print(f"{method:>12s} train: bare step {1000 * t['bare_step_s']:7.1f} ms, Trainer step "
-                      f"{1000 * t['loop_step_s']:7.1f} ms -> {row['train']:.3f}x (target <= 1.10); loader start-up "
+                      f"{1000 * t['loop_step_s']:7.1f} ms -> {row['train']:.3f}x, median of {rounds} rounds' "
+                      f"ratios ({low:.3f}-{high:.3f}; target <= 1.10); loader start-up "
                       f"{1000 * t['startup_s']:.0f} ms once per fit()", flush=True)
             if not args.skip_inference:
                 r = bench_inference(method, workdir, repeats, args.size, args.channels)

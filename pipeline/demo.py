@@ -42,12 +42,19 @@ def generate_sets(cfg: DictConfig) -> tuple[Path, Path, float]:
     ``cfg.data_root``/{train,test}: generated, resumed, or skipped when already finished.
     Returns (train root, test root, wall seconds generation took when it ran). The
     method comparison (pipeline.compare) reuses the same sets through this function."""
+    import subprocess
+
     data, gen = Path(cfg.data_root), cfg.generation
-    train_root, train_seconds = generate(data / "train", int(gen.train.n), int(gen.train.seed),
-                                         int(gen.workers), [*gen.common_overrides, *gen.train.overrides])
-    test_root, test_seconds = generate(data / "test", int(gen.test.n), int(gen.test.seed), int(gen.workers),
-                                       [*gen.common_overrides, *gen.test.overrides])
-    return train_root, test_root, train_seconds + test_seconds
+    roots, seconds = [], 0.0
+    for split in ("train", "test"):
+        try:
+            root, took = generate(data / split, int(gen[split].n), int(gen[split].seed), int(gen.workers),
+                                  [*gen.common_overrides, *gen[split].overrides])
+        except subprocess.CalledProcessError:  # simgen printed why (e.g. a folder of another version)
+            raise InputError(f"generating {data / split} failed: simgen's message is above") from None
+        roots.append(root)
+        seconds += took
+    return roots[0], roots[1], seconds
 
 
 def paper_scale_name(resize: str) -> str:
