@@ -159,6 +159,8 @@ def _results(sampler: Any, sampler_config: dict[str, Any], root: Path, todo: Seq
              max_attempts: int, workers: int) -> Iterator[SampleResult]:
     """Yield results as samples finish: in-process with ``sampler`` for one worker, else a
     spawn pool whose workers build their own from ``sampler_config``."""
+    if not todo:  # a finished folder: nothing to hand out (a pool of 0 processes is an error)
+        return
     if workers <= 1:
         for index in todo:
             yield produce_sample(sampler, root, index, seed, max_attempts)

@@ -36,9 +36,10 @@ def test_marker_is_trusted_only_under_the_generator_that_wrote_it(tmp_path):
     _, seconds = generate(out, n=1, seed=3, workers=1, overrides=TINY)
     assert seconds == recorded["wall_seconds"]
 
-    # a marker from another generator version: simgen runs, resumes, and rewrites the marker
+    # a marker from another generator version: simgen runs, resumes (with workers, once
+    # crashing on a pool of no processes), and rewrites the marker
     marker.write_text(json.dumps({**recorded, "generator_version": "simgen-0.0.1", "wall_seconds": -1.0}))
-    _, seconds = generate(out, n=1, seed=3, workers=1, overrides=TINY)
+    _, seconds = generate(out, n=1, seed=3, workers=2, overrides=TINY)  # 2 workers, nothing left to do
     assert seconds >= 0.0 and json.loads(marker.read_text())["generator_version"] == generator_identity()[
         "generator_version"]
     assert [p.stat().st_mtime_ns for p in rgb] == stamps  # finished samples were kept, not redone
