@@ -29,25 +29,21 @@ from tqdm import tqdm
 
 from dataset_contract.io import atomic_write_json
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: names hash the files' sizes and times (every cache rebuilt once)
 
 
 def cache_fingerprint(root: Path, keys: Sequence[str], shape: tuple[int, int], with_depth: bool,
-                      max_depth_m: float, depth_encoding: str = "absolute", resize: str = "stretch",
-                      file_stamps: Sequence[Sequence[int]] | None = None) -> str:
+                      max_depth_m: float, depth_encoding: str, resize: str,
+                      file_stamps: Sequence[Sequence[int]]) -> str:
     """The cache folder's name: a hash of what the cached inputs depend on. ``shape`` is
     the configured input's array shape (height, width) (the dataset's size, (width,
     height), turned round); it is hashed under the key "size". ``file_stamps`` (each
     sample's file sizes and modification times) make a regenerated dataset, same keys and
     all, get a cache of its own."""
     description = {"version": CACHE_VERSION, "root": str(Path(root).resolve()), "keys": list(keys),
-                   "size": list(shape), "depth": with_depth, "max_depth_m": max_depth_m}
-    if file_stamps is not None:
-        description["file_stamps"] = [list(stamp) for stamp in file_stamps]
-    if depth_encoding != "absolute":  # keeps the names of existing absolute-depth caches
-        description["depth_encoding"] = depth_encoding
-    if resize != "stretch":  # likewise for existing stretched caches
-        description["resize"] = resize
+                   "size": list(shape), "depth": with_depth, "max_depth_m": max_depth_m,
+                   "depth_encoding": depth_encoding, "resize": resize,
+                   "file_stamps": [list(stamp) for stamp in file_stamps]}
     text = json.dumps(description)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 

@@ -14,6 +14,7 @@ scaled to the input. Two resize modes (``resize``, see training.data.transforms)
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Callable, Mapping, Sequence
@@ -147,16 +148,21 @@ class TowelDataset(Dataset):
         if cache_dir is not None:
             self.cache = self._open_cache(Path(cache_dir))
 
+    @functools.cached_property
+    def file_stamps(self) -> list[list[tuple[int, int]]]:
+        """(size, mtime in ns) of each sample's input files (RGB, and depth when used), read
+        once: the cache's name and the content digest both come from them."""
+        return [[file_stamp(s.rgb_path), *([file_stamp(s.depth_path)] if self.use_depth else [])]
+                for s in self.samples]
+
     def content_digest(self) -> str:
         """A portable identity of what this dataset serves: each sample's key, labels and file
         sizes (no paths or times, so a copied dataset matches its original). A checkpoint
         records it, so that resuming a run on regenerated data is refused instead of
         silently finishing one model on two datasets."""
         digest = hashlib.sha256()
-        for sample in self.samples:
-            sizes = [sample.rgb_path.stat().st_size]
-            if self.use_depth:
-                sizes.append(sample.depth_path.stat().st_size)
+        for sample, stamps in zip(self.samples, self.file_stamps):
+            sizes = [size for size, _ in stamps]
             digest.update(json.dumps([sample.key, sizes]).encode())
             digest.update(np.ascontiguousarray(sample.points, dtype=np.float64).tobytes())
         return digest.hexdigest()[:16]
@@ -215,8 +221,7 @@ class TowelDataset(Dataset):
     def _open_cache(self, cache_dir: Path) -> ResizedImageCache:
         keys = [s.key for s in self.samples]
         # modification times too: a cache never serves the pixels of files since rewritten
-        stamps = [list(file_stamp(s.rgb_path)) + (list(file_stamp(s.depth_path)) if self.use_depth else [])
-                  for s in self.samples]
+        stamps = [[value for stamp in sample_stamps for value in stamp] for sample_stamps in self.file_stamps]
         name = cache_fingerprint(self.root, keys, size_to_shape(self.size), self.use_depth, self.max_depth_m,
                                  self.depth_encoding, self.resize, stamps)
         cache = ResizedImageCache(cache_dir / name)
