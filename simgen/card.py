@@ -267,6 +267,14 @@ def _configuration_section(summaries: Sequence[dict[str, Any]], plot: str | None
                                      for s in with_meta]],
         ]
         lines += _table(["", *[s["name"] for s in with_meta]], overview) + [""]
+        for s in with_meta:
+            weights = s["configuration"].get("balanced_target_weights")
+            if weights:
+                aim = ", ".join(f"{name}: {w:.2f}" for name, w in weights.items())
+                lines += [f"Aim weights under which the ten classes of `{s['name']}` would be reached equally "
+                          "often, from where the samples aimed at each class landed (simgen.class_balance; "
+                          "with a few hundred samples, move part of the way from the weights used): "
+                          f"`crumple.target_classes={{{aim}}}`", ""]
         if plot:
             lines += [f"![configuration classes]({plot})", ""]
     tagged = [s for s in summaries if not s.get("configuration") and s["tags"].get("configuration")]

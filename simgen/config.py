@@ -208,6 +208,7 @@ class CrumpleConfig:
         name: 1.0 for name in ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth",
                                "3_cloth_1_table", "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")})
     max_class_retries: int = 3                    # re-plans from the laid-down state when the class is missed
+    class_retries: dict[str, int] = field(default_factory=dict)   # per-class max_class_retries
     # reject (reason class_missed) a configuration that ends, after its retries, in a class of
     # weight 0 or in none of the ten: for sets that must hold only some classes (crumple=folded_only)
     reject_missed_class: bool = False

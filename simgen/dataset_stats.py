@@ -28,6 +28,7 @@ from dataset_contract.configurations import (
     VICOS_PROPORTIONS,
 )
 from dataset_contract.reader import Dataset, load_rgb
+from simgen.class_balance import balance_target_weights
 
 #: Bins of the approach-angle histogram, degrees in (-180, 180].
 ANGLE_BINS_DEG = np.linspace(-180.0, 180.0, 37)
@@ -108,6 +109,7 @@ class DatasetStats:
     configuration_class: Counter = field(default_factory=Counter)  # meta["configuration"]["class"]
     configuration_targeted: Counter = field(default_factory=Counter)  # target -> samples aiming at it
     configuration_reached: Counter = field(default_factory=Counter)  # target -> samples whose class == target
+    configuration_landed: dict[str, Counter] = field(default_factory=dict)  # target -> class -> samples
     retries: list[int] = field(default_factory=list)  # meta["configuration"]["retries"]
     # (seed, configuration index) of every sample with meta: views of one simulated towel share it
     simulated_configurations: set = field(default_factory=set)
@@ -133,6 +135,11 @@ class DatasetStats:
             "reached_by_target": {name: {"targeted": self.configuration_targeted[name],
                                          "reached": self.configuration_reached[name]}
                                   for name in names if self.configuration_targeted[name]},
+            "landed_by_target": {name: dict(counts) for name, counts in sorted(self.configuration_landed.items())},
+            # aim weights that would even the classes reached out (simgen.class_balance); None
+            # unless every class was aimed at
+            "balanced_target_weights": balance_target_weights(self.configuration_landed)
+            if all(self.configuration_landed.get(n) for n in CONFIGURATION_CLASSES) else None,
             "retries_mean": float(np.mean(self.retries)) if self.retries else None,
             "retries_max": int(max(self.retries)) if self.retries else None,
         }
@@ -226,6 +233,7 @@ def _add_configuration(stats: DatasetStats, record: dict[str, Any]) -> None:
     target = record.get("target")
     if target:
         stats.configuration_targeted[str(target)] += 1
+        stats.configuration_landed.setdefault(str(target), Counter())[name] += 1
         if str(target) == name:
             stats.configuration_reached[str(target)] += 1
     if record.get("retries") is not None:

@@ -36,6 +36,8 @@ class SimulationResult:
     actions: list[dict] = field(default_factory=list)
     start_pose: dict = field(default_factory=dict)
     folds: int = 0
+    #: the state where a recipe passed its waypoint (see :meth:`CrumpleSimulation.execute`)
+    waypoint: dict | None = None
 
 
 class _Unstable(Exception):
@@ -163,7 +165,8 @@ class CrumpleSimulation:
         mujoco.mj_forward(self.model, self.data)
 
     def execute(self, rng: np.random.Generator, steps: list[list[tuple[str, dict]]],
-                worth_settling: Callable[[], bool] | None = None) -> SimulationResult:
+                worth_settling: Callable[[], bool] | None = None,
+                waypoint: tuple[int, Callable[[int], bool]] | None = None) -> SimulationResult:
         """Run primitive steps in order (each planned from the state when it starts), then settle.
 
         A step's primitives run together; the next step starts once its grasps have ended
@@ -172,16 +175,22 @@ class CrumpleSimulation:
         (``settle.check_speed_m_s``, or after ``settle.check_after_max_s``): when it says no
         (the towel is clearly not where the caller wants it), the result is ``abandoned``
         without paying for the rest of settling.
+
+        ``waypoint`` is (k, passed): once the first k steps are done and the towel has slowed
+        down as for ``worth_settling``, ``passed(folds so far)`` is asked; when it says yes the
+        state is kept in the result's ``waypoint`` (a :meth:`snapshot` with the actions and
+        folds so far), and a retry can :meth:`restore` it and run only the remaining steps.
         """
         cfg = self.cfg
         record: list[dict] = []
         grasps: list[Grasp] = []
         folds = 0
+        kept: dict | None = None
         t_budget = self.data.time + cfg.settle.max_time_s
         self.model.opt.iterations = cfg.physics.motion_iterations
         clock = time.process_time()
         try:
-            for step in steps:
+            for done, step in enumerate(steps):
                 t0 = self.data.time + 0.02
                 positions = self.cloth.positions(self.data)
                 current: list[Grasp] = []
@@ -199,10 +208,12 @@ class CrumpleSimulation:
                 while self.data.time < end or (self.data.time < end + cfg.step_pause_max_s
                                                and self._max_speed() > cfg.step_pause_speed_m_s):
                     if self.data.time > t_budget:
-                        return self._result(False, "not_settled", record, {}, folds)
+                        return self._result(False, "not_settled", record, {}, folds, kept)
                     self._apply_forces(self.data.time, [], current)
                     self._step()
                 clock = self._charge([name for name, _ in step], clock)
+                if waypoint is not None and done + 1 == waypoint[0]:
+                    kept = self._keep_waypoint(waypoint[1], record, folds)
             self.data.xfrc_applied[:] = 0
             self._relax()
             self._still, self._snapshot = 0, None
@@ -210,21 +221,35 @@ class CrumpleSimulation:
                 # asked once the towel has mostly come down: judged in mid-air, a flap still
                 # falling onto the corners it will cover reads as the wrong class (measured:
                 # half of the fold_2x tries abandoned that way would have reached fold_2x)
-                check_by = self.data.time + cfg.settle.check_after_max_s
-                while self.data.time < check_by and self._max_speed() > cfg.settle.check_speed_m_s:
-                    self._step()
+                self._slow_down()
                 if not worth_settling():
                     self._charge(["abandoned"], clock)
-                    return self._result(False, "abandoned", record, {}, folds)
+                    return self._result(False, "abandoned", record, {}, folds, kept)
             while not self._settled():
                 if self.data.time > t_budget:
-                    return self._result(False, "not_settled", record, {}, folds)
+                    return self._result(False, "not_settled", record, {}, folds, kept)
                 self._step()
             self._charge(["settle"], clock)
         except _Unstable as err:
-            return self._result(False, err.reason, record, {}, folds)
+            return self._result(False, err.reason, record, {}, folds, kept)
         reason = self._final_check()
-        return self._result(reason is None, reason, record, {}, folds)
+        return self._result(reason is None, reason, record, {}, folds, kept)
+
+    def _slow_down(self) -> None:
+        """Step until the towel is slower than ``settle.check_speed_m_s`` (at most
+        ``settle.check_after_max_s``): judged in mid-air, a flap still falling onto the corners
+        it will cover reads as the wrong class."""
+        check_by = self.data.time + self.cfg.settle.check_after_max_s
+        while self.data.time < check_by and self._max_speed() > self.cfg.settle.check_speed_m_s:
+            self._step()
+
+    def _keep_waypoint(self, passed: Callable[[int], bool], record: list[dict], folds: int) -> dict | None:
+        """A snapshot of a slowed-down state that ``passed`` accepts, else None."""
+        self.data.xfrc_applied[:] = 0
+        self._slow_down()
+        if not passed(folds):
+            return None
+        return dict(state=self.snapshot(), actions=[dict(m) for m in record], folds=folds)
 
     def settle_clutter(self) -> str | None:
         """Step after clutter was placed until everything rests; returns a rejection reason or None."""
@@ -389,6 +414,6 @@ class CrumpleSimulation:
             return "off_table"
         return None
 
-    def _result(self, ok, reason, record, start_meta, folds) -> SimulationResult:
+    def _result(self, ok, reason, record, start_meta, folds, waypoint=None) -> SimulationResult:
         return SimulationResult(ok=ok, reason=reason, steps=self.steps, sim_time_s=float(self.data.time),
-                                actions=record, start_pose=start_meta, folds=folds)
+                                actions=record, start_pose=start_meta, folds=folds, waypoint=waypoint)

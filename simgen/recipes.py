@@ -6,6 +6,10 @@ a recipe touches, and which variant it uses, is drawn at random, so one class is
 along many paths. The recipes only *aim*: the class of the settled towel is measured
 afterwards (:mod:`simgen.configuration`) and the sampler retries a miss.
 
+Some recipes pass through another class on the way (a towel folded in quarters is first
+folded in half): that is the recipe's *waypoint*. Once a try has reached it, a miss is
+retried from there, so only the last steps are paid for again.
+
 Wrinkles come from ``push`` and ``twist`` steps mixed into every recipe with some
 probability, so that no class is a perfectly flat sheet.
 """
@@ -96,3 +100,17 @@ def plan_recipe(rng: np.random.Generator, target: str, wrinkle_probability: floa
     if target == "fold_2x":  # the folded stack is thicker and stiffer: it needs less overshoot
         steps.append([("fold", dict(axis=1 - axis, fraction_range=SECOND_FOLD))])
     return steps
+
+
+#: target -> (steps done, the class they reach): see the module doc.
+WAYPOINTS: dict[str, tuple[int, str]] = {
+    "fold_2x": (1, "fold_1x"),                   # folded in half, the second fold still to do
+    # not the crumpled class: its tucks decide the footprint, so a miss needs new tucks, and
+    # pushes retried on a kept 1_table_1_cloth state reached it in 1 of 12 configurations
+    # against 3 of 12 re-planned from the start
+}
+
+
+def recipe_waypoint(target: str) -> tuple[int, str] | None:
+    """(steps, class) when the recipe for ``target`` passes through ``class`` after ``steps`` steps."""
+    return WAYPOINTS.get(target)

@@ -17,7 +17,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from dataset_contract.configurations import check_class_weights
+from dataset_contract.configurations import CONFIGURATION_CLASSES, check_class_weights
 from simgen.camera import (
     CameraPose,
     Intrinsics,
@@ -49,7 +49,7 @@ from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_d
 from simgen.labels import CornerLabel, hide_stacked, label_corners, visible_points, with_supports
 from simgen.outcome import SampleOutcome
 from simgen.physics import CrumpleSimulation, SimulationResult
-from simgen.recipes import plan_recipe
+from simgen.recipes import plan_recipe, recipe_waypoint
 from simgen.render import OffscreenRenderer
 from simgen.room import draw_room, place_items, plain_table_meta
 from simgen.scene import (
@@ -136,6 +136,13 @@ class TowelSampler:
             self._class_weights = check_class_weights(self.crumple.target_classes, "crumple.target_classes")
         except ValueError as err:
             raise ConfigError(str(err)) from None
+        for name, retries in self.crumple.class_retries.items():
+            if name not in CONFIGURATION_CLASSES:
+                raise ConfigError(f"config key 'crumple.class_retries.{name}' is not a configuration class; "
+                                  f"expected one of {', '.join(CONFIGURATION_CLASSES)}")
+            if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+                raise ConfigError(f"config key 'crumple.class_retries.{name}' must be an integer >= 0, "
+                                  f"got {retries!r}")
         check_camera_config(self.camera)
         t = self.textures
         self.texture_source = TextureSource.from_config(t)
@@ -416,32 +423,53 @@ class TowelSampler:
     def _run_targeted(self, sim: CrumpleSimulation, rng: np.random.Generator, target: str
                       ) -> tuple[SimulationResult, ConfigurationState | None, list[dict]]:
         """Lay the towel down, then run recipes aimed at ``target`` until the settled state is in that
-        class (each retry re-plans from the laid-down state); the last try is kept whatever its class."""
+        class; the last try is kept whatever its class, and only its failure (not settled, sunk)
+        rejects the configuration. Each retry re-plans from the laid-down state or, once a try
+        has passed its recipe's waypoint (simgen.recipes), runs only the recipe's remaining
+        steps from the waypoint's state."""
         result = sim.lay_down(rng)
         if not result.ok:
             return result, None, []
         start_meta, landed = result.start_pose, sim.snapshot()
         tries: list[dict] = []
         state = None
-        last = self.crumple.max_class_retries
+        waypoint = recipe_waypoint(target)
+        kept: dict | None = None      # the waypoint's snapshot, actions and folds, and the recipe's remaining steps
+        last = self.crumple.class_retries.get(target, self.crumple.max_class_retries)
         for attempt in range(last + 1):
-            if attempt:
-                sim.restore(landed)
-            steps = plan_recipe(rng, target, self.crumple.wrinkle_probability)
-            folds = sum(name == "fold" for step in steps for name, _ in step)
+            if kept is not None:
+                sim.restore(kept["state"])
+                steps, before = kept["rest"], kept
+            else:
+                if attempt:
+                    sim.restore(landed)
+                steps, before = plan_recipe(rng, target, self.crumple.wrinkle_probability), None
+            folds = sum(name == "fold" for step in steps for name, _ in step) + (before["folds"] if before else 0)
 
             def worth_settling(folds: int = folds) -> bool:  # a try far off its class is re-planned unsettled
                 return self._classify(sim.scene, folds).name == target
 
-            result = sim.execute(rng, steps, None if attempt == last else worth_settling)
+            def passed(folds_so_far: int) -> bool:
+                return self._classify(sim.scene, folds_so_far).name == waypoint[1]
+
+            result = sim.execute(rng, steps, None if attempt == last else worth_settling,
+                                 waypoint=(waypoint[0], passed) if waypoint and before is None else None)
             result.start_pose = start_meta
-            if result.reason == "abandoned":
-                tries.append(dict(reached="abandoned", primitives=[m["primitive"] for m in result.actions]))
+            if before is not None:  # resumed at the waypoint: the actions and folds before it count too
+                result.actions = before["actions"] + result.actions
+                result.folds += before["folds"]
+            elif result.waypoint is not None:
+                kept = dict(result.waypoint, rest=steps[waypoint[0]:])
+            primitives = [m["primitive"] for m in result.actions]
+            if not result.ok and attempt < last:
+                # abandoned, or failed (not settled, sunk, unstable) before the last try: re-planned
+                # from a saved state like a miss, instead of rejecting the whole configuration
+                tries.append(dict(reached=result.reason, primitives=primitives, from_waypoint=before is not None))
                 continue
             if not result.ok:
                 return result, None, tries
             state = self._classify(sim.scene, result.folds)
-            tries.append(dict(reached=state.name, primitives=[m["primitive"] for m in result.actions]))
+            tries.append(dict(reached=state.name, primitives=primitives, from_waypoint=before is not None))
             if state.name == target:
                 break
         return result, state, tries

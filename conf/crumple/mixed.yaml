@@ -15,6 +15,7 @@ hang_time_range_s: [0.6, 1.2]
 target_classes: {4_table: 1.0, 2_cloth_2_table: 1.0, 2_cloth_1_table: 1.0, 2_table: 1.0, 1_table_1_cloth: 1.0,
                  3_cloth_1_table: 1.0, 1_cloth_1_table_crumpled: 1.0, 2_cloth: 1.0, fold_1x: 1.0, fold_2x: 1.0}
 max_class_retries: 3               # re-plans from the laid-down towel when the settled class misses the target
+class_retries: {}                  # per-class max_class_retries, e.g. {fold_2x: 5}
 wrinkle_probability: 0.5           # chance of a push or twist step in a recipe
 lay_height_range_m: [0.02, 0.08]   # recipes start from a towel spread out by hand
 lay_tilt_max_deg: 6.0

@@ -170,6 +170,8 @@ def test_card_shows_configuration_classes_against_the_targets(tmp_path):
     not_reached = sum(v[0] for v in _CLASSES.values() if not v[2])
     assert (conf["targeted"], conf["reached"]) == (20, 20 - not_reached)
     assert conf["reached_by_target"]["2_cloth_1_table"] == {"targeted": not_reached, "reached": 0}
+    assert conf["landed_by_target"]["2_cloth_1_table"] == {"fold_1x": 2, "other": 1}   # where the misses went
+    assert conf["balanced_target_weights"] is None   # only 7 of the ten classes were aimed at
     assert conf["retries_mean"] == pytest.approx(np.mean([i % 3 for i in range(20)]))
     expected_widths = np.array([(8 + 2 * i) / _SIZE for i in range(20)])
     for p, value in summary["towel_width_fraction_percentiles"].items():
@@ -185,6 +187,7 @@ def test_card_shows_configuration_classes_against_the_targets(tmp_path):
     assert "| `fold_1x` | 1x folded (2 visible) | 10% | 2 (10.0%) | ok | - |" in text
     assert "| `other` | none of the ten | 0% | 1 (5.0%) | - | - |" in text
     assert "| class reached == class targeted | 17/20 (85.0%) |" in text
+    assert "Aim weights" not in text
     assert "| 4 | 9 (45.0%) | 30% |" in text and "| mean |" in text
     assert "## Towel width in the frame" in text and "| 50th percentile |" in text
     for png in ["configuration_classes.png", "towel_width.png", "corners_per_image.png"]:

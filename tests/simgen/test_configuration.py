@@ -8,7 +8,7 @@ import pytest
 from dataset_contract.configurations import CONFIGURATION_CLASSES, classify_configuration
 from simgen.configuration import classify_state, corner_supports
 from simgen.physics import CrumpleSimulation
-from simgen.recipes import plan_recipe
+from simgen.recipes import plan_recipe, recipe_waypoint
 from simgen.sampler import TowelSampler
 from simgen.scene import build_scene
 
@@ -140,3 +140,38 @@ def test_snapshot_restore_replays_the_same_state():
     sim.restore(saved)
     sim.execute(np.random.default_rng(5), steps)
     np.testing.assert_allclose(scene.cloth.positions(scene.data), first, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_recipe_waypoint_is_kept_when_passed_and_a_retry_resumes_there():
+    """fold_2x passes fold_1x after its first fold: that state is kept, and a retry from it
+    runs only the second fold (the sampler's cheaper retry, simgen.recipes.WAYPOINTS)."""
+    assert recipe_waypoint("fold_2x") == (1, "fold_1x") and recipe_waypoint("4_table") is None
+    sampler = TowelSampler(scene={"clutter": {"probability": 0.0}}, crumple={"mode_weights": {"targeted": 1.0}})
+    scene = build_scene(sampler.scene_spec(1, 0))
+    sim = CrumpleSimulation(scene, sampler.crumple)
+    rng = np.random.default_rng(3)
+    assert sim.lay_down(rng).ok
+    cloth = scene.cloth
+    corners = [c for c, _, _ in cloth.corner_vertices()]
+    judged: list[int] = []
+
+    def passed(folds: int) -> bool:
+        judged.append(folds)
+        return classify_state(cloth.positions(scene.data), cloth.grid, corners, cloth.params.size_m,
+                              folds).name == "fold_1x"
+
+    steps = [[("fold", dict(axis=0))], [("fold", dict(axis=1))]]
+    saved = sim.snapshot()
+    result = sim.execute(rng, steps, waypoint=(1, passed))
+    assert judged == [1] and result.folds == 2
+    assert result.waypoint is not None, "a fold in half must pass the fold_1x waypoint"
+    assert [m["primitive"] for m in result.waypoint["actions"]] == ["fold"] and result.waypoint["folds"] == 1
+    sim.restore(result.waypoint["state"])
+    at_waypoint = cloth.positions(scene.data).copy()
+    assert classify_state(at_waypoint, cloth.grid, corners, cloth.params.size_m, 1).name == "fold_1x"
+    resumed = sim.execute(rng, steps[1:])
+    assert resumed.folds == 1 and [m["primitive"] for m in resumed.actions] == ["fold"]
+    # a waypoint that is not passed keeps nothing
+    sim.restore(saved)
+    assert sim.execute(rng, steps[:1], waypoint=(1, lambda folds: False)).waypoint is None

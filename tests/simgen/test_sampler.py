@@ -169,3 +169,25 @@ def test_aimed_classes_stay_at_their_shares_in_any_run():
         assert abs(aimed.count(name) - 240 * weight / sum(weights.values())) <= 1.5, name
     uniform.close()
     weighted.close()
+
+
+@pytest.mark.gl
+@pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
+def test_class_retries_override_the_retry_budget_of_their_class():
+    """crumple.class_retries: seed 3's first fold_2x try misses (see above), so the default
+    budget re-plans it, and a budget of 0 for fold_2x keeps that first try; bad entries name
+    their key."""
+    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
+               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
+    crumple = {"mode_weights": {"targeted": 1.0}, "max_class_retries": 2,
+               "target_classes": {name: float(name == "fold_2x") for name in classes}}
+    args = dict(towel={"side_range_m": [0.24, 0.27]}, scene={"clutter": {"probability": 0.0}},
+                camera={"short_side": 96}, views_per_configuration=1)
+    default = TowelSampler(crumple=crumple, **args).generate(seed=3, index=0)
+    capped = TowelSampler(crumple={**crumple, "class_retries": {"fold_2x": 0}}, **args).generate(seed=3, index=0)
+    assert default.meta["configuration"]["retries"] >= 1
+    assert capped.meta["configuration"]["retries"] == 0 and len(capped.meta["configuration"]["tries"]) == 1
+    with pytest.raises(ConfigError, match=r"crumple\.class_retries\.fold_3x"):
+        TowelSampler(crumple={"class_retries": {"fold_3x": 2}})
+    with pytest.raises(ConfigError, match=r"crumple\.class_retries\.fold_2x"):
+        TowelSampler(crumple={"class_retries": {"fold_2x": -1}})
