@@ -46,8 +46,8 @@ def reached_shares(weights: Mapping[str, float], landings: Mapping[str, Mapping[
 def balance_target_weights(landings: Mapping[str, Mapping[str, int]],
                            classes: Sequence[str] = CONFIGURATION_CLASSES,
                            iterations: int = 500) -> dict[str, float]:
-    """Aim weights (largest 1 is not promised; the first class is 1.0) under which every class in
-    ``classes`` is reached equally often, for ``crumple.target_classes``.
+    """Aim weights under which every class in ``classes`` is reached equally often, for
+    ``crumple.target_classes`` (scaled so that the first class has 1.0).
 
     ``landings[k][j]`` counts the samples aimed at class k that ended in class j. Every class
     must have been aimed at. A class that misses often gets more aim, a class that misses of

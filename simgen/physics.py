@@ -218,9 +218,7 @@ class CrumpleSimulation:
             self._relax()
             self._still, self._snapshot = 0, None
             if worth_settling is not None:
-                # asked once the towel has mostly come down: judged in mid-air, a flap still
-                # falling onto the corners it will cover reads as the wrong class (measured:
-                # half of the fold_2x tries abandoned that way would have reached fold_2x)
+                # measured: half of the fold_2x tries abandoned in mid-air would have reached fold_2x
                 self._slow_down()
                 if not worth_settling():
                     self._charge(["abandoned"], clock)

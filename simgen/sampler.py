@@ -432,19 +432,19 @@ class TowelSampler:
             return result, None, []
         start_meta, landed = result.start_pose, sim.snapshot()
         tries: list[dict] = []
-        state = None
         waypoint = recipe_waypoint(target)
         kept: dict | None = None      # the waypoint's snapshot, actions and folds, and the recipe's remaining steps
         last = self.crumple.class_retries.get(target, self.crumple.max_class_retries)
         for attempt in range(last + 1):
-            if kept is not None:
-                sim.restore(kept["state"])
-                steps, before = kept["rest"], kept
+            resumed = kept   # the waypoint this try starts from; None: from the laid-down towel
+            if resumed is not None:
+                sim.restore(resumed["state"])
+                steps = resumed["rest"]
             else:
                 if attempt:
                     sim.restore(landed)
-                steps, before = plan_recipe(rng, target, self.crumple.wrinkle_probability), None
-            folds = sum(name == "fold" for step in steps for name, _ in step) + (before["folds"] if before else 0)
+                steps = plan_recipe(rng, target, self.crumple.wrinkle_probability)
+            folds = sum(name == "fold" for step in steps for name, _ in step) + (resumed["folds"] if resumed else 0)
 
             def worth_settling(folds: int = folds) -> bool:  # a try far off its class is re-planned unsettled
                 return self._classify(sim.scene, folds).name == target
@@ -453,24 +453,21 @@ class TowelSampler:
                 return self._classify(sim.scene, folds_so_far).name == waypoint[1]
 
             result = sim.execute(rng, steps, None if attempt == last else worth_settling,
-                                 waypoint=(waypoint[0], passed) if waypoint and before is None else None)
+                                 waypoint=(waypoint[0], passed) if waypoint and resumed is None else None)
             result.start_pose = start_meta
-            if before is not None:  # resumed at the waypoint: the actions and folds before it count too
-                result.actions = before["actions"] + result.actions
-                result.folds += before["folds"]
+            if resumed is not None:  # the actions and folds before the waypoint count too
+                result.actions = resumed["actions"] + result.actions
+                result.folds += resumed["folds"]
             elif result.waypoint is not None:
                 kept = dict(result.waypoint, rest=steps[waypoint[0]:])
-            primitives = [m["primitive"] for m in result.actions]
-            if not result.ok and attempt < last:
-                # abandoned, or failed (not settled, sunk, unstable) before the last try: re-planned
-                # from a saved state like a miss, instead of rejecting the whole configuration
-                tries.append(dict(reached=result.reason, primitives=primitives, from_waypoint=before is not None))
-                continue
-            if not result.ok:
+            if not result.ok and attempt == last:
                 return result, None, tries
-            state = self._classify(sim.scene, result.folds)
-            tries.append(dict(reached=state.name, primitives=primitives, from_waypoint=before is not None))
-            if state.name == target:
+            # a try abandoned or failed (not settled, sunk, unstable) before the last one is
+            # re-planned from a saved state like a miss, instead of rejecting the configuration
+            state = self._classify(sim.scene, result.folds) if result.ok else None
+            tries.append(dict(reached=state.name if state else result.reason,
+                              primitives=[m["primitive"] for m in result.actions], from_waypoint=resumed is not None))
+            if state is not None and state.name == target:
                 break
         return result, state, tries
 

@@ -12,6 +12,7 @@ from hydra.errors import HydraException
 from hydra.utils import instantiate
 from omegaconf.errors import OmegaConfBaseException
 
+from dataset_contract.configurations import CONFIGURATION_CLASSES
 from simgen.config import ConfigError
 from simgen.outcome import REJECTION_REASONS, SampleOutcome
 from simgen.render import gl_available
@@ -124,17 +125,20 @@ def _first_accepted(sampler: TowelSampler, seed: int) -> SampleOutcome:
     raise AssertionError("no accepted attempt in 6")
 
 
+#: Recipes aimed at fold_2x only, on a small towel in a small frame without clutter.
+_FOLD_2X_ONLY = {"mode_weights": {"targeted": 1.0},
+                 "target_classes": {name: float(name == "fold_2x") for name in CONFIGURATION_CLASSES}}
+_SMALL_SCENE = dict(towel={"side_range_m": [0.24, 0.27]}, scene={"clutter": {"probability": 0.0}},
+                    camera={"short_side": 96}, views_per_configuration=1)
+
+
 @pytest.mark.gl
 @pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
 def test_reject_missed_class_keeps_only_the_target_classes():
     """crumple.reject_missed_class (the folded-only shift set): a towel that ends outside
     the classes of nonzero weight is rejected as class_missed, never written as another class."""
-    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
-               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
-    crumple = {"mode_weights": {"targeted": 1.0}, "max_class_retries": 0,
-               "target_classes": {name: float(name == "fold_2x") for name in classes}}
-    args = dict(towel={"side_range_m": [0.24, 0.27]}, scene={"clutter": {"probability": 0.0}},
-                camera={"short_side": 96}, views_per_configuration=1)
+    crumple = {**_FOLD_2X_ONLY, "max_class_retries": 0}
+    args = _SMALL_SCENE
     strict = TowelSampler(crumple={**crumple, "reject_missed_class": True}, **args)
     lenient = TowelSampler(crumple=crumple, **args)
     reasons = []
@@ -154,15 +158,13 @@ def test_aimed_classes_stay_at_their_shares_in_any_run():
     """target_class is stratified: 60 configurations at ten equal weights aim at each class
     6 +- 1 times, also in a later run of 60 (a shard, a dataset extended with start=), and
     unequal weights get their shares; the seed moves the sequence."""
-    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
-               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
-    uniform = TowelSampler(crumple={"target_classes": {name: 1.0 for name in classes}})
+    uniform = TowelSampler(crumple={"target_classes": {name: 1.0 for name in CONFIGURATION_CLASSES}})
     for start in (0, 60, 1000):
         aimed = [uniform.target_class(7, c) for c in range(start, start + 60)]
-        counts = {name: aimed.count(name) for name in classes}
+        counts = {name: aimed.count(name) for name in CONFIGURATION_CLASSES}
         assert all(5 <= n <= 7 for n in counts.values()), counts
     assert [uniform.target_class(8, c) for c in range(20)] != [uniform.target_class(7, c) for c in range(20)]
-    weights = {name: 1.0 for name in classes} | {"1_cloth_1_table_crumpled": 1.8, "fold_2x": 2.2}
+    weights = {name: 1.0 for name in CONFIGURATION_CLASSES} | {"1_cloth_1_table_crumpled": 1.8, "fold_2x": 2.2}
     weighted = TowelSampler(crumple={"target_classes": weights})
     aimed = [weighted.target_class(0, c) for c in range(240)]
     for name, weight in weights.items():
@@ -177,12 +179,8 @@ def test_class_retries_override_the_retry_budget_of_their_class():
     """crumple.class_retries: seed 3's first fold_2x try misses (see above), so the default
     budget re-plans it, and a budget of 0 for fold_2x keeps that first try; bad entries name
     their key."""
-    classes = ("4_table", "2_cloth_2_table", "2_cloth_1_table", "2_table", "1_table_1_cloth", "3_cloth_1_table",
-               "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")
-    crumple = {"mode_weights": {"targeted": 1.0}, "max_class_retries": 2,
-               "target_classes": {name: float(name == "fold_2x") for name in classes}}
-    args = dict(towel={"side_range_m": [0.24, 0.27]}, scene={"clutter": {"probability": 0.0}},
-                camera={"short_side": 96}, views_per_configuration=1)
+    crumple = {**_FOLD_2X_ONLY, "max_class_retries": 2}
+    args = _SMALL_SCENE
     default = TowelSampler(crumple=crumple, **args).generate(seed=3, index=0)
     capped = TowelSampler(crumple={**crumple, "class_retries": {"fold_2x": 0}}, **args).generate(seed=3, index=0)
     assert default.meta["configuration"]["retries"] >= 1
