@@ -35,7 +35,7 @@ class ExportGraph(nn.Module):
 
     def forward(self, image: torch.Tensor) -> tuple[torch.Tensor, ...]:
         outputs = self.model(image)
-        heatmap = self.localizer(outputs["direction"][:, :2])
+        heatmap = self.localizer(outputs["direction"])
         if "orientation" in outputs:
             return outputs["direction"], outputs["orientation"], heatmap
         return outputs["direction"], heatmap

@@ -128,7 +128,7 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
     if channels_last:
         padded = padded.contiguous(memory_format=torch.channels_last)
     outputs = model(padded)
-    heatmap = localizer(outputs["direction"][:, :2].float())
+    heatmap = localizer(outputs["direction"].float())
     return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 
@@ -227,7 +227,7 @@ class GraspPointDetector:
 
     Args:
         model: DenseRegNet in eval mode (ignored with an ONNX ``runner``).
-        localizer: direction (B, 2, H, W) -> heatmap (B, 1, H, W).
+        localizer: direction (B, 3, H, W) -> heatmap (B, 1, H, W).
         size: the training input size, an int (square) or (width, height) like
             ``data.size`` (kept as ``self.size``, always (width, height)).
         channels: "rgb" or "rgbd"; max_depth_m and depth_encoding: the training data's

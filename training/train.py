@@ -130,7 +130,7 @@ class Trainer:
             no validation.
         train_set / val_set: TowelDataset items (val_set None: no validation).
         make_optimizer: params -> optimizer.  make_scheduler: (optimizer, total_steps) -> scheduler.
-        localizer: CeDiRNet only, when ``method`` is None: direction (B, 2, H, W) -> heatmap
+        localizer: CeDiRNet only, when ``method`` is None: direction (B, 3, H, W) -> heatmap
             (B, 1, H, W), frozen; used for validation and the TensorBoard heatmap images.
         run_dir: where last.pt, best.pt, tensorboard/ and metrics go.
         resume: "auto" (resume from run_dir/last.pt when it exists), True (must exist), False.

@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from training.localization import VotingLocalizer, build_localizer, detect_peaks, peak_map, read_angles
+from training.localization import DistanceGate, VotingLocalizer, build_localizer, detect_peaks, peak_map, read_angles
 from training.targets import make_targets
 
 
@@ -94,7 +94,7 @@ def test_build_localizer_errors():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["voting", "locnet"])
+@pytest.mark.parametrize("kind", ["voting", "locnet", "gated voting"])
 def test_localizer_and_peak_map_export_to_onnx_and_match(kind, tmp_path):
     import warnings
 
@@ -113,8 +113,9 @@ def test_localizer_and_peak_map_export_to_onnx_and_match(kind, tmp_path):
         def forward(self, direction):
             return peak_map(self.localizer(direction))
 
-    module = Dense(build_localizer(kind)).eval()
-    field = torch.randn(1, 2, 64, 96)
+    gated = kind.startswith("gated ")
+    module = Dense(build_localizer(kind.removeprefix("gated "), distance_gate=4.0 if gated else 0.0)).eval()
+    field = torch.randn(1, 3 if gated else 2, 64, 96)
     path = tmp_path / "localizer.onnx"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -139,3 +140,39 @@ def test_window_max_equals_max_pool_for_every_odd_window_and_small_maps():
         for window in (1, 3, 5, 9, 11, 13, 21):   # 21 spans more than the 5x5 map
             expected = F.max_pool2d(heatmap, window, stride=1, padding=window // 2)
             assert torch.equal(window_max(heatmap, window), expected), (shape, window)
+
+
+def test_distance_gate_leaves_near_pixels_alone_and_damps_by_the_predicted_distance():
+    """Factor 1 wherever the regressor puts a corner within free_px somewhere in the
+    window; elsewhere exp(-strength * (d - log10(1 + free_px))), d the predicted log10(R + 1)."""
+    gate = DistanceGate(VotingLocalizer(), strength=4.0, free_px=2.0, window=9)
+    log_distance = torch.full((1, 1, 40, 60), 1.5)
+    log_distance[0, 0, 20, 30] = 0.2  # the regressor's minimum at a corner: R = 0.6 px
+    factors = gate.gate(log_distance)
+    assert torch.all(factors[0, 0, 16:25, 26:35] == 1.0)  # the 9x9 window around the minimum
+    expected = math.exp(-4.0 * (1.5 - math.log10(3.0)))
+    assert factors[0, 0, 20, 35].item() == pytest.approx(expected, rel=1e-5)
+    assert factors[0, 0, 0, 0].item() == pytest.approx(expected, rel=1e-5)
+
+
+def test_distance_gate_drops_a_false_sink_the_regressor_calls_far_and_keeps_the_true_corner():
+    """Two perfect sinks in the unit-vector channels; the log-distance channel agrees with
+    one and says the other is 100 px from any corner: only that one loses its detection."""
+    corners = torch.tensor([[20.0, 24.0], [70.0, 30.0]])
+    field = make_targets(corners, torch.zeros(2), (96, 64))["direction"][None]
+    true_log_distance = make_targets(corners[:1], torch.zeros(1), (96, 64))["direction"][None, 2:3]
+    field = torch.cat([field[:, :2], true_log_distance], dim=1)  # corner 2 is a sink the regressor calls far
+    plain = detect_peaks(build_localizer("voting")(field), threshold=0.5)[0]
+    gated = detect_peaks(build_localizer("voting", distance_gate=4.0)(field), threshold=0.5)[0]
+    assert len(plain[0]) == 2
+    assert len(gated[0]) == 1
+    assert gated[0][0].tolist() == pytest.approx([20.0, 24.0], abs=1.0)
+
+
+def test_distance_gate_errors_name_the_setting():
+    with pytest.raises(ValueError, match="distance_gate must be >= 0"):
+        build_localizer("voting", distance_gate=-1.0)
+    with pytest.raises(ValueError, match="window must be an odd"):
+        build_localizer("voting", distance_gate=4.0, gate_window=4)
+    with pytest.raises(ValueError, match=r"full direction output \(B, 3, H, W\)"):
+        build_localizer("voting", distance_gate=4.0)(torch.zeros(1, 2, 16, 16))

@@ -8,6 +8,7 @@ import torch
 from torch import nn
 
 from dataset_contract.resources import asset_path
+from training.localization.distance_gate import DistanceGate
 from training.localization.locnet import LOCNET_STRIDE, LocNet
 from training.localization.peaks import blur, detect_peaks, peak_map, read_angles
 from training.localization.voting import VotingLocalizer
@@ -38,7 +39,8 @@ def load_locnet(checkpoint: str | Path) -> LocNet:
     return model
 
 
-def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_radius: int = 12) -> nn.Module:
+def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_radius: int = 12,
+                    distance_gate: float = 0.0, gate_free_px: float = 2.0, gate_window: int = 9) -> nn.Module:
     """A frozen localizer mapping a direction field (B, 2 or 3, H, W) to a heatmap (B, 1, H, W).
 
     Args:
@@ -46,6 +48,10 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
             or "voting" (training-free, see training.localization.voting).
         checkpoint: LocNet checkpoint path; None means the shipped one.
         voting_radius: vote radius in pixels for kind "voting".
+        distance_gate: > 0 wraps the localizer in a DistanceGate of this strength (it then
+            needs the 3-channel direction, whose log-distance channel scales the heatmap;
+            training.localization.distance_gate); 0 leaves the heatmap as the paper's.
+        gate_free_px, gate_window: the gate's distance without penalty and neighbourhood.
 
     Returns:
         A module in eval mode with requires_grad False (LocNet stays frozen while
@@ -60,6 +66,10 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
         model = VotingLocalizer(radius=voting_radius)
     else:
         raise ValueError(f"localizer.kind={kind!r} is unknown; choose one of {list(LOCALIZER_KINDS)}")
+    if distance_gate < 0:
+        raise ValueError(f"localizer.distance_gate must be >= 0 (0 = off), got {distance_gate}")
+    if distance_gate > 0:
+        model = DistanceGate(model, strength=distance_gate, free_px=gate_free_px, window=gate_window)
     model.eval()
     model.requires_grad_(False)
     return model
@@ -67,6 +77,7 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
 
 __all__ = [
     "DEFAULT_LOCNET_CHECKPOINT",
+    "DistanceGate",
     "LOCALIZER_KINDS",
     "LOCNET_STRIDE",
     "LocNet",

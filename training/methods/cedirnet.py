@@ -21,7 +21,7 @@ def field_image(field: torch.Tensor) -> torch.Tensor:
 
 
 class CeDiRNetMethod(Method):
-    """The paper's method; ``localizer`` maps direction (B, 2, H, W) -> heatmap (B, 1, H, W)
+    """The paper's method; ``localizer`` maps direction (B, 3, H, W) -> heatmap (B, 1, H, W)
     and stays frozen (LocNet is trained separately, on synthetic fields only).
 
     Args:
@@ -59,6 +59,6 @@ class CeDiRNetMethod(Method):
             writer.add_image("fields/orientation_predicted",
                              field_image(outputs["orientation"][0].detach().float().cpu()), step)
             writer.add_image("fields/orientation_true", field_image(batch["targets"]["orientation"][0].float()), step)
-        heatmap = self.localizer(outputs["direction"][:1, :2].detach().float())[0]
+        heatmap = self.localizer(outputs["direction"][:1].detach().float())[0]
         writer.add_image("fields/heatmap", (heatmap / heatmap.max().clamp(min=1e-6)).cpu(), step)
         super().log_images(writer, batch, outputs, step)
