@@ -50,6 +50,7 @@ from dataset_contract.resources import config_dir, config_path
 RESULTS_JSON = "compare.json"
 EVAL_CACHE = "compare_eval.json"
 PLAN_FILE = "compare_plan.json"
+PROBE_LONG_SEGMENTS = 2  # long probe segments; the shorter one counts (a probe record of another count is remeasured)
 TAUS = ("20px", "10px", "5px")
 CONF_DIR = config_dir()
 
@@ -113,11 +114,14 @@ def train_overrides(cfg: DictConfig, spec: RunSpec, train_root: Path, epochs: in
 def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[str, float]:
     """Seconds per training step of a method through the shared trainer, measured once and
     stored in out/probe/<method>.json: a 1-step warm-up run, then resumed runs of probe_steps
-    and 4 x probe_steps more. Each resumed segment pays a start-up (spawning the loader's
+    and twice 4 x probe_steps more. Each resumed segment pays a start-up (spawning the loader's
     workers, the first batch) that varies by a second or more between runs, so
     step = (T_long - T_short) / (3 x probe_steps) spreads it over 30 steps. Measured on
     CeDiRNet's 0.43 s step: differencing 10 steps against the cold first segment read 1.22 s,
-    and 10 against 20 steps 0.18 s, planning half and 2.5 times the epochs the budget held."""
+    and 10 against 20 steps 0.18 s, planning half and 2.5 times the epochs the budget held.
+    Other work on the machine only ever adds time, so the shorter of the two long segments
+    counts: one long segment alone read 0.58 s for that 0.43 s step while a few seconds of
+    other CPU work ran, and planned CeDiRNet 1 epoch where 3 fit."""
     from hydra import compose
 
     from training.checkpoint import load_checkpoint
@@ -127,24 +131,26 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     steps = max(2, int(cfg.probe_steps))
     if record.is_file():
         stored = json.loads(record.read_text())
-        if stored.get("probe_steps") == steps and stored.get("train_root") == str(train_root):
+        if (stored.get("probe_steps") == steps and stored.get("train_root") == str(train_root)
+                and stored.get("long_segments") == PROBE_LONG_SEGMENTS):
             return stored
     run_dir = Path(cfg.out) / "probe" / method
     spec = RunSpec(method, int(cfg.seeds[0]), run_dir)
     elapsed = [0.0]
-    for max_steps in (1, 1 + steps, 1 + 5 * steps):
+    for max_steps in (1, 1 + steps, 1 + 5 * steps, 1 + 9 * steps):
         overrides = [*train_overrides(cfg, spec, train_root, epochs=1000), f"trainer.max_steps={max_steps}",
                      "trainer.max_minutes=null", "trainer.tensorboard=false", "trainer.checkpoint_every_steps=0",
                      "trainer.progress=false"]
         train_run(compose(config_name="train", overrides=overrides))
         elapsed.append(float(load_checkpoint(run_dir / "last.pt")["elapsed_seconds"]))
     state = load_checkpoint(run_dir / "last.pt")
-    short, long = elapsed[2] - elapsed[1], elapsed[3] - elapsed[2]  # probe_steps and 4 x probe_steps
+    # probe_steps, then twice 4 x probe_steps: the less disturbed long segment counts
+    short, long = elapsed[2] - elapsed[1], min(elapsed[3] - elapsed[2], elapsed[4] - elapsed[3])
     step = (long - short) / (3 * steps)
     if not step > 0:  # noise on a loaded machine: fall back to the long segment's average
         step = long / (4 * steps)
     measured = {"step_seconds": step, "steps_per_epoch": int(state["total_steps"]) // 1000, "probe_steps": steps,
-                "train_root": str(train_root)}
+                "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root)}
     atomic_write_json(record, measured)
     return measured
 
