@@ -45,12 +45,12 @@ channels: rgb
 train_overrides: [experiment=cpu_demo]
 budget_minutes: 5           # training time per run (trainer.max_minutes); 6 runs ~ 35 min in all
 # epochs: auto sizes each method's LR schedule to end inside the budget: a probe of
-# 1 + probe_steps + 4 x probe_steps steps measures the method's step time once from the last
-# two segments' difference (out/probe/<method>.json), then
+# 1 + probe_steps + twice 4 x probe_steps steps measures the method's step time once: the shorter
+# long segment minus the probe_steps one (other CPU work only adds time; out/probe/<method>.json), then
 # epochs = floor(budget_fill x budget / (step time x steps per epoch)), at most max_epochs.
 # An integer trains that many epochs (cut off by the budget if they do not fit).
 epochs: auto
-probe_steps: 10             # >= 2 (the probe trains 1 + 5 x this many steps)
+probe_steps: 10             # >= 2 (the probe trains 1 + 9 x this many steps)
 budget_fill: 0.9
 max_epochs: 30
 
