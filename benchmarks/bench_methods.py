@@ -163,7 +163,7 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     # CeDiRNet's network is two: DenseRegNet and LocNet, exported together as one ONNX graph
     # (training.export_onnx); its second ratio is against that graph's forward.
     localizer = getattr(method_obj, "localizer", None)
-    graph_fn = (lambda: localizer(model(x)["direction"][:, :2].float())) if localizer is not None else None
+    graph_fn = (lambda: localizer(model(x)["direction"].float())) if localizer is not None else None
     timed = [(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
     with torch.no_grad():
         for fn, _ in timed * 2:  # warm-up
