@@ -65,6 +65,15 @@ class ImagePrediction:
             if key in self.extra and len(self.extra[key]) != len(self.points):
                 raise ValueError(f"{key} must have one entry per point ({len(self.extra[key])} for {len(self.points)})")
 
+    def above(self, threshold: float) -> ImagePrediction:
+        """The detections scoring at least ``threshold`` (an operating point), per-detection
+        extras kept with them; predictions files hold every candidate so thresholds can be swept."""
+        keep = self.scores >= threshold
+        extra = {k: (np.asarray(v)[keep].tolist() if k in PER_DETECTION_KEYS else v) for k, v in self.extra.items()}
+        return ImagePrediction(points=self.points[keep], scores=self.scores[keep],
+                               angles=None if self.angles is None else self.angles[keep],
+                               image_size=self.image_size, extra=extra)
+
 
 def write_predictions(path: str | Path, predictions: dict[str, ImagePrediction],
                       meta: dict[str, Any] | None = None) -> None:

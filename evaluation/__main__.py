@@ -30,7 +30,8 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     out = Path(cfg.out)
     paths = write_report(runs, out)
     if cfg.overlays > 0:
-        paths += write_gallery(samples, predictions, out, count=cfg.overlays)
+        paths += write_gallery(samples, predictions, out, count=cfg.overlays,
+                               score_threshold=getattr(evaluator, "score_threshold", None))
     print(format_tables(runs))
     print(f"wrote {len(paths)} files to {out}")
     return results

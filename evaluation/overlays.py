@@ -27,11 +27,14 @@ def pick_evenly(count: int, total: int) -> list[int]:
 
 
 def write_gallery(samples: Sequence[Any], predictions: Mapping[str, ImagePrediction], out_dir: str | Path,
-                  count: int = 16, columns: int = 4, thumb_width: int = 384) -> list[Path]:
+                  count: int = 16, columns: int = 4, thumb_width: int = 384,
+                  score_threshold: float | None = None) -> list[Path]:
     """Overlays of ``count`` evenly spread samples plus ``gallery.jpg`` tiling them.
 
-    ``samples`` are dataset Samples (they load their own RGB). Returns the written paths,
-    the gallery last.
+    ``samples`` are dataset Samples (they load their own RGB). ``score_threshold`` draws only
+    the detections at that operating point (predictions files also hold the weaker candidates
+    of the threshold sweep); None draws every prediction. Returns the written paths, the
+    gallery last.
     """
     from PIL import Image
 
@@ -39,7 +42,10 @@ def write_gallery(samples: Sequence[Any], predictions: Mapping[str, ImagePredict
     paths, thumbs = [], []
     for index in pick_evenly(count, len(samples)):
         sample = samples[index]
-        overlay = draw_overlay(sample.load_rgb(), sample.points, predictions.get(sample.key))
+        prediction = predictions.get(sample.key)
+        if prediction is not None and score_threshold is not None:
+            prediction = prediction.above(score_threshold)
+        overlay = draw_overlay(sample.load_rgb(), sample.points, prediction)
         path = out_dir / "overlays" / (sample.key.replace("/", "__").rsplit(".", 1)[0] + ".jpg")
         atomic_save_image(path, overlay, quality=90)
         paths.append(path)

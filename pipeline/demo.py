@@ -134,7 +134,7 @@ def format_report(sections: dict[str, Any]) -> str:
         "",
         "## Overlay gallery (test)",
         "",
-        "Green circles and arrows: labels; red dots and arrows: detections with their scores.",
+        "Green circles and arrows: labels; red dots and arrows: the detections at the threshold, with their scores.",
         "",
         "![gallery](gallery/gallery.jpg)",
         "",
@@ -274,7 +274,8 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
     runs = {"test (native)": native, paper_row: paper_scale, "train (native)": train_results}
     atomic_write_bytes(out / "results.json", json.dumps(json_safe(runs), indent=1).encode())
     plot_pr_curve({"test (native)": native}, out / "pr_curve.png")
-    write_gallery(test_set.samples, predictions, out / "gallery", count=int(cfg.gallery_images))
+    write_gallery(test_set.samples, predictions, out / "gallery", count=int(cfg.gallery_images),
+                  score_threshold=threshold)
 
     shift_lines: list[str] = []
     shift_summary: dict[str, Any] = {}

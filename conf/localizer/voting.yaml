@@ -4,10 +4,7 @@ _target_: training.localization.build_localizer
 kind: voting
 checkpoint: null
 voting_radius: 12
-# > 0: multiply the heatmap by exp(-distance_gate * excess), where excess is how far (in decades)
-# DenseRegNet's own predicted corner distance near the pixel lies beyond gate_free_px: false
-# sinks in clutter, where the regressor puts the nearest corner far away, lose their score
-# (training/localization/distance_gate.py). 0 keeps the paper's heatmap.
+# The distance gate, as in locnet.yaml (0 = off)
 distance_gate: 0.0
-gate_free_px: 2.0          # predicted distance (pixels) under which nothing is taken off
-gate_window: 9             # odd neighbourhood (pixels) whose nearest predicted distance counts
+gate_free_px: 2.0
+gate_window: 9

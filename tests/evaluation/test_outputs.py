@@ -106,3 +106,25 @@ def test_gallery(vicos_tree, tmp_path):
     assert len(paths) == 6 and paths[-1].name == "gallery.jpg"
     with Image.open(paths[-1]) as im:
         assert im.size == (128, 3 * 36)
+
+
+def test_a_prediction_above_a_threshold_keeps_its_detections_and_their_extras_in_order():
+    prediction = ImagePrediction(points=[[1, 2], [3, 4], [5, 6]], scores=[0.9, 0.2, 0.5], angles=[0.1, 0.2, 0.3],
+                                 image_size=(64, 48), extra={"point_source": ["depth", "plane", "depth"], "note": "x"})
+    kept = prediction.above(0.5)
+    assert kept.points.tolist() == [[1, 2], [5, 6]]
+    assert kept.scores.tolist() == [0.9, 0.5] and kept.angles.tolist() == [0.1, 0.3]
+    assert kept.extra == {"point_source": ["depth", "depth"], "note": "x"} and kept.image_size == (64, 48)
+    assert prediction.above(1.0).points.shape == (0, 2)
+
+
+def test_gallery_draws_only_the_detections_at_its_threshold(vicos_tree, tmp_path):
+    from dataset_contract import open_dataset
+
+    samples = [s for s in open_dataset(vicos_tree.root).samples if len(s.corners)][:2]
+    preds = {s.key: ImagePrediction(points=s.corners, scores=np.full(len(s.corners), 0.3)) for s in samples}
+    above = write_gallery(samples, preds, tmp_path / "above", count=2, score_threshold=0.2)
+    below = write_gallery(samples, preds, tmp_path / "below", count=2, score_threshold=0.5)
+    bare = write_gallery(samples, {}, tmp_path / "bare", count=2)
+    assert below[0].read_bytes() == bare[0].read_bytes()  # every detection under the threshold: none drawn
+    assert above[0].read_bytes() != bare[0].read_bytes()

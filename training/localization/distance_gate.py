@@ -8,12 +8,12 @@ real corner. On simgen v2 test sets most false detections are such false sinks (
 with them: there it predicts the nearest corner to be far away. The gate multiplies the
 heatmap by exp(-strength * max(d - log10(1 + free_px), 0)), where d is the smallest
 predicted log-distance within ``window`` pixels of each pixel. A peak whose regressor puts
-a corner within ``free_px`` keeps its score; one it puts 10 px away keeps about
-exp(-2 * strength / 3).
+a corner within ``free_px`` keeps its score; at free_px 2, one it puts 10 px away keeps
+exp(-0.56 * strength), 0.10 at strength 4.
 
 On the demo's held-out set (simgen 2.5, 160 images, threshold picked on training images)
 the gate at strength 4, window 9 took F1@20px from 50.2 to 55.9: precision 48.6 -> 55.3,
-recall 66.1 -> 68.4 (docs/model.md, "Distance gate").
+recall 66.1 -> 68.4 (docs/model.md, "Localizers").
 """
 
 from __future__ import annotations
