@@ -20,6 +20,7 @@ train:
   limit: null
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
   crop: true               # short_side only: random size x size windows (a batch needs one shape)
+  crop_size: null          # the window's side when smaller than size (null: size): detail of a large frame, step cost of a small one
   augmentation:
     _target_: training.data.PaperAugmentation
     blur_probability: 0.5

@@ -291,6 +291,33 @@ def test_short_side_crops_keep_labels_on_their_pixels(tmp_path):
     assert dataset[(3, 0)]["crop_offset"] == dataset[(3, 0)]["crop_offset"]  # reproducible per (epoch, index)
 
 
+def test_crop_size_cuts_smaller_windows_from_the_detailed_frame(tmp_path):
+    """crop_size below the short side: the frame keeps short side 64 (114x64), the windows
+    are 40x40 anywhere in it, and every kept corner still sits on its marker pixel."""
+    marks = _marked_frame(tmp_path / "marked")
+    dataset = TowelDataset(tmp_path / "marked", size=64, resize="short_side", crop=True, crop_size=40,
+                           channels="rgb", seed=4, with_targets=False)
+    assert dataset.item_shape(0) == (40, 40)
+    offsets = set()
+    for epoch in range(40):
+        item = dataset[(epoch, 0)]
+        assert item["image"].shape == (3, 40, 40) and item["network_shape"] == (64, 114)
+        x0, y0 = item["crop_offset"]
+        assert 0 <= x0 <= 114 - 40 and 0 <= y0 <= 64 - 40
+        offsets.add((x0, y0))
+        expected = [(x - x0, y - y0, channel) for x, y, channel, _ in marks
+                    if -0.5 <= x - x0 < 39.5 and -0.5 <= y - y0 < 39.5]
+        assert len(item["corners"]) == len(expected)
+        for x, y, channel in expected:
+            assert float(item["image"][channel, int(round(y)), int(round(x))]) == 1.0
+    assert len({y for _, y in offsets}) > 1  # windows move vertically too
+    whole = TowelDataset(tmp_path / "marked", size=64, resize="short_side", crop=False, crop_size=40, channels="rgb",
+                         with_targets=False)
+    assert whole[0]["image"].shape == (3, 64, 114)  # without crop the whole frame, as before
+    with pytest.raises(ValueError, match="crop_size"):
+        TowelDataset(tmp_path / "marked", size=64, resize="short_side", crop=True, crop_size=65, channels="rgb")
+
+
 def test_short_side_without_crop_gives_whole_frames_batched_by_shape(tmp_path):
     """Validation items are whole frames at their own aspect; batches group equal shapes."""
     from dataset_contract.writer import rebuild_index, write_sample

@@ -85,6 +85,10 @@ class TowelDataset(Dataset):
         crop: under ``short_side``, a random size x size window per (seed, epoch, index)
             instead of the whole frame (training: a batch needs one shape). Ignored under
             ``stretch``, whose frames already have one shape.
+        crop_size: the side of that window when it differs from ``size`` (None: ``size``).
+            A window smaller than the short side keeps the step cost of a small input while
+            the frame keeps its detail: a towel a tenth of a 455x256 frame is 45 px wide, at
+            short side 384 it is 68 px.
         targets: the method's per-item target builder, (corners (N, 2), angles (N,),
             size = (width, height)) -> {name: tensor} (training.methods.Method.target_builder);
             None: CeDiRNet-3DoF's dense fields (training.targets.make_targets).
@@ -110,13 +114,18 @@ class TowelDataset(Dataset):
                  augmentation: PaperAugmentation | None = None, seed: int = 0, max_depth_m: float = 2.0,
                  cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
                  geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute",
-                 resize: str = "stretch", crop: bool = False, targets: Callable[..., dict[str, Any]] | None = None
-                 ) -> None:
+                 resize: str = "stretch", crop: bool = False, targets: Callable[..., dict[str, Any]] | None = None,
+                 crop_size: int | None = None) -> None:
         self.resize = check_resize_mode(resize)
         if resize == "short_side":
             side = short_side_of(size)
             size = (side, side)
         self.crop = bool(crop) and resize == "short_side"
+        if crop_size is not None and (isinstance(crop_size, bool) or not isinstance(crop_size, int) or crop_size < 1
+                                      or crop_size > short_side_of(size)):
+            raise ValueError(f"data crop_size must be an int from 1 to the short side {short_side_of(size)} "
+                             f"(None: the short side), got {crop_size!r}")
+        self.crop_shape = (crop_size, crop_size) if crop_size is not None else size_to_shape(as_size(size))
         if channels not in CHANNEL_MODES:
             raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
         if depth_encoding not in DEPTH_ENCODINGS:
@@ -186,7 +195,9 @@ class TowelDataset(Dataset):
 
     def item_shape(self, index: int) -> tuple[int, int]:
         """Array shape (height, width) of item ``index``: the crop, or the whole frame (batch grouping)."""
-        return size_to_shape(self.size) if self.crop or self.resize == "stretch" else self.frame_shape(index)
+        if self.crop:
+            return self.crop_shape
+        return size_to_shape(self.size) if self.resize == "stretch" else self.frame_shape(index)
 
     @property
     def use_depth(self) -> bool:
@@ -268,7 +279,7 @@ class TowelDataset(Dataset):
         corners, angles = self.labels(index, original)
         offset = (0, 0)
         if self.crop:
-            crop_shape = size_to_shape(self.size)
+            crop_shape = self.crop_shape
             offset = random_crop_offset(frame, crop_shape, sample_generator(self.seed, epoch, index, "crop"))
             (x0, y0), (crop_h, crop_w) = offset, crop_shape
             rgb = rgb[y0:y0 + crop_h, x0:x0 + crop_w]
