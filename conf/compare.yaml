@@ -44,6 +44,8 @@ channels: rgb
 # short-side frames, the paper's photometric augmentation + flips, Adam 5e-4, poly decay).
 train_overrides: [experiment=cpu_demo]
 budget_minutes: 5           # training time per run (trainer.max_minutes); 6 runs ~ 35 min in all
+# cpu_demo's trainer.fit_to_budget then ends a run's LR schedule inside its budget when the probe's plan
+# turns out too long for the run's real pace (simgen 2.5's CeDiRNet runs were cut 73 and 100 steps short).
 # epochs: auto sizes each method's LR schedule to end inside the budget: a probe of
 # 1 + probe_steps + twice 4 x probe_steps steps measures the method's step time once: the shorter
 # long segment minus the probe_steps one (other CPU work only adds time; out/probe/<method>.json), then

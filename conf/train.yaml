@@ -41,6 +41,7 @@ trainer:
   resume: auto             # auto: continue from run_dir/last.pt when it exists; true: must; false: start over
   init_from: null          # checkpoint whose model weights start this run (fine-tuning)
   max_minutes: null        # time budget over all resumed segments (CPU runs)
+  fit_to_budget: false     # with max_minutes: time the first steps, and end the LR schedule early when its steps do not fit
   max_steps: null          # stop after this global step (smoke tests); the LR schedule spans all epochs
   validate_every_epochs: 1
   checkpoint_every_steps: 500

@@ -217,7 +217,7 @@ def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path)
         "run": spec.name, "method": spec.method, "label": str(cfg.labels.get(spec.method, spec.method)),
         "seed": spec.seed, "backbone": str(model_config.get("encoder", model_config.get("backbone"))),
         "pretrained": str(model_config.get("pretrained")), "channels": detector.channels,
-        "steps": int(state["step"]), "planned_steps": int(state["total_steps"]),
+        "steps": int(state["step"]), "planned_steps": int(state.get("schedule_steps", state["total_steps"])),
         "epochs": int(state["epoch"]), "planned_epochs": int(state["config"]["trainer"]["epochs"]),
         "minutes": float(state.get("elapsed_seconds", 0.0)) / 60, "threshold": threshold,
         "test_images": len(test_set), "calibration_images": int(train_results["meta"].get("num_images", 0) or 0),

@@ -95,8 +95,9 @@ def release(cfg: DictConfig, trained: TrainedRun) -> dict[str, Any]:
     out, folder = Path(cfg.out), Path(cfg.release_dir)
     state = load_checkpoint(trained.checkpoint)
     if not state.get("finished"):
+        planned = state.get("schedule_steps", state.get("total_steps"))
         raise InputError(f"{trained.checkpoint}: training has not finished its schedule (step "
-                         f"{state.get('step')} of {state.get('total_steps')}); rerun to continue it")
+                         f"{state.get('step')} of {planned}); rerun to continue it")
     checkpoint = folder / f"detector_{cfg.channels}_v{int(cfg.version)}.pt"
     release_info = {"name": cfg.channels, "version": int(cfg.version)}
     # The float16 file itself is scored, its threshold picked on training images; then the

@@ -58,8 +58,9 @@ def make_trainer(run_dir: Path, train_root: Path, size: int = 32, epochs: int = 
     return Trainer(model=instantiate(config), loss=CeDiRNetLoss(predict_angle=config["predict_angle"]),
                    model_config=config, train_set=train_set, val_set=val_set,
                    make_optimizer=lambda params: torch.optim.Adam(params, lr=lr),
-                   make_scheduler=lambda optimizer, total_iters: torch.optim.lr_scheduler.PolynomialLR(
-                       optimizer, total_iters=total_iters, power=0.9),
+                   make_scheduler=kwargs.pop("make_scheduler", lambda optimizer, total_iters:
+                                             torch.optim.lr_scheduler.PolynomialLR(optimizer, total_iters=total_iters,
+                                                                                   power=0.9)),
                    run_dir=run_dir, localizer=build_localizer(kind="voting"), epochs=epochs, batch_size=batch_size,
                    max_steps=max_steps, **{**defaults, **kwargs})
 

@@ -75,6 +75,15 @@ def broadcast_flag(flag: bool, context: DistributedContext, device: torch.device
     return bool(tensor.item())
 
 
+def broadcast_scalar(value: float, context: DistributedContext, device: torch.device) -> float:
+    """Rank 0's number for everyone (e.g. the measured seconds per step that size the schedule)."""
+    if not context.enabled:
+        return float(value)
+    tensor = torch.tensor([float(value)], dtype=torch.float64, device=device)
+    dist.broadcast(tensor, src=0)
+    return float(tensor.item())
+
+
 def cleanup_distributed(context: DistributedContext) -> None:
     if context.enabled and dist.is_initialized():
         dist.destroy_process_group()

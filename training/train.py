@@ -14,7 +14,9 @@ and hands them to :class:`Trainer`, which never sees the config itself. The loop
 * validates with the evaluator it is handed (``evaluator``: samples, predictions ->
   results; ``evaluation.evaluate_predictions`` from the config), so this package never
   imports the evaluation package, and keeps best.pt;
-* stops cleanly at a time budget (``max_minutes``), counted over resumed segments too.
+* stops cleanly at a time budget (``max_minutes``), counted over resumed segments too;
+  with ``fit_to_budget`` it first measures its own pace and, when the planned steps would
+  not fit, shortens the LR schedule so that it still decays to zero inside the budget.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from training.distributed import (
     DistributedContext,
     barrier,
     broadcast_flag,
+    broadcast_scalar,
     cleanup_distributed,
     local_rank_from_env,
     pick_device,
@@ -60,6 +63,11 @@ from training.methods.cedirnet import field_image  # noqa: F401  (kept importabl
 
 LAST = "last.pt"
 BEST = "best.pt"
+#: fit_to_budget: steps skipped before timing (loader start-up, first-call allocations), then timed
+FIT_WARMUP_STEPS = 5
+FIT_MEASURE_STEPS = 25
+#: fit_to_budget: share of the budget the shortened schedule may fill (checkpoints, logging, noise)
+BUDGET_FILL = 0.95
 
 
 def seed_everything(seed: int) -> None:
@@ -136,6 +144,13 @@ class Trainer:
         resume: "auto" (resume from run_dir/last.pt when it exists), True (must exist), False.
         init_from: checkpoint whose model weights start the run (fine-tuning).
         max_minutes: stop after this much training time (all resumed segments together).
+        fit_to_budget: with ``max_minutes``, time FIT_MEASURE_STEPS steps (after
+            FIT_WARMUP_STEPS) and, when the planned steps would not fit the budget at that
+            pace, end the schedule earlier: PolynomialLR's ``total_iters`` becomes the steps
+            that fit, so the learning rate reaches zero when the budget ends instead of
+            being cut at a fifth of its peak (the demo's 2000 steps on a machine 1.65x
+            slower than planned stopped at step 1602). Decided once per run and stored in
+            the checkpoint, so a resumed run keeps the same schedule.
         max_steps: stop after this global step (tests, smoke runs); the LR schedule still
             spans ``epochs``.
         amp: "auto", "off", "bf16" (GPU, or CPU autocast where the CPU has bf16 units) or
@@ -159,7 +174,8 @@ class Trainer:
                  eval_size: tuple[int, int] | None = None,
                  best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
                  tensorboard: bool = True, channels_last: bool = True, method: Method | None = None,
-                 evaluator: Callable[..., dict[str, Any]] | None = None, flush_denormal: bool = True) -> None:
+                 evaluator: Callable[..., dict[str, Any]] | None = None, flush_denormal: bool = True,
+                 fit_to_budget: bool = False) -> None:
         self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))
         self.device = pick_device(device, self.context.local_rank)
         if flush_denormal and self.device.type == "cpu":
@@ -204,6 +220,13 @@ class Trainer:
         self.total_steps = self.epochs * self.steps_per_epoch
         self.optimizer = make_optimizer(params=list(self.module.parameters()))
         self.scheduler = make_scheduler(optimizer=self.optimizer, total_iters=self.total_steps)
+        self.fit_to_budget = bool(fit_to_budget) and max_minutes is not None
+        if self.fit_to_budget and not isinstance(self.scheduler, torch.optim.lr_scheduler.PolynomialLR):
+            raise ValueError("trainer.fit_to_budget shortens a PolynomialLR schedule (optim.scheduler); got "
+                             f"{type(self.scheduler).__name__}: set trainer.fit_to_budget=false")
+        #: steps the LR schedule runs (total_steps, or fewer once fit_to_budget has decided)
+        self.schedule_steps = self.total_steps
+        self.budget_fitted = False
         self.scaler = torch.amp.GradScaler("cuda", enabled=self.amp.use_scaler)
         self.epoch = self.step = self.step_in_epoch = 0
         self.elapsed_seconds = 0.0
@@ -266,6 +289,8 @@ class Trainer:
         self.best_metric = float(state.get("best_metric", -math.inf))
         self.metrics = dict(state.get("metrics", {}))
         self.finished = bool(state.get("finished", False))
+        self.schedule_steps = int(state.get("schedule_steps", self.total_steps))
+        self.budget_fitted = bool(state.get("budget_fitted", False))
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -275,6 +300,7 @@ class Trainer:
             "scaler": self.scaler.state_dict() if self.amp.use_scaler else {},
             "rng": capture_rng_state(), "epoch": self.epoch, "step": self.step,
             "step_in_epoch": self.step_in_epoch, "total_steps": self.total_steps,
+            "schedule_steps": self.schedule_steps, "budget_fitted": self.budget_fitted,
             "elapsed_seconds": self.elapsed_seconds, "best_metric": self.best_metric,
             "metrics": self.metrics, "finished": self.finished,
             "method": self.method.name if self.method is not None else "cedirnet",
@@ -323,9 +349,20 @@ class Trainer:
             over = True
         return broadcast_flag(over, self.context, self.device)
 
+    def _fit_schedule(self, pace_seconds: float) -> None:
+        """Shorten the LR schedule to the steps that fit the rest of the budget at this pace."""
+        self.budget_fitted = True
+        remaining = BUDGET_FILL * 60 * self.max_minutes - self.elapsed_seconds
+        fits = self.step + max(1, math.floor(remaining / pace_seconds))
+        if fits < self.schedule_steps:
+            self.schedule_steps = fits
+            self.scheduler.total_iters = fits  # the recursive poly update continues to 0 at `fits`
+            tqdm.write(f"[train] {pace_seconds:.3f} s a step: the schedule's {self.total_steps} steps do not fit "
+                       f"{self.max_minutes} min, so it ends at step {fits} (trainer.fit_to_budget)")
+
     def fit(self) -> dict[str, float]:
         """Train until the planned epochs, the step limit or the time budget; returns metrics."""
-        if self.finished or self.step >= self.total_steps:
+        if self.finished or self.step >= self.schedule_steps:
             self.finished = True
             return self.metrics
         if self.max_minutes is not None and self.elapsed_seconds >= 60 * self.max_minutes:
@@ -335,6 +372,7 @@ class Trainer:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         segment_start, segment_base = time.monotonic(), self.elapsed_seconds
         stopped = False
+        segment_steps, pace_start = 0, None
         try:
             while self.epoch < self.epochs and not stopped:
                 self.module.train()
@@ -348,6 +386,16 @@ class Trainer:
                     self.step_in_epoch += 1
                     self.elapsed_seconds = segment_base + time.monotonic() - segment_start
                     self._log_step(loss, parts, batch, outputs)
+                    segment_steps += 1
+                    if self.fit_to_budget and not self.budget_fitted:
+                        if segment_steps == FIT_WARMUP_STEPS:
+                            pace_start = (self.step, self.elapsed_seconds)
+                        elif pace_start is not None and self.step - pace_start[0] >= FIT_MEASURE_STEPS:
+                            pace = (self.elapsed_seconds - pace_start[1]) / (self.step - pace_start[0])
+                            self._fit_schedule(broadcast_scalar(pace, self.context, self.device))
+                    if self.step >= self.schedule_steps:
+                        stopped = True
+                        break
                     bar.set_postfix(loss=f"{loss:.4f}", lr=f"{self.scheduler.get_last_lr()[0]:.2e}")
                     if self._out_of_budget(segment_start, segment_base):
                         stopped = True
@@ -362,8 +410,8 @@ class Trainer:
                                                      or self.epoch == self.epochs):
                         self.validate()
                 self.save()
-            self.finished = self.epoch >= self.epochs
-            if self.finished and self.val_set is not None and not self.metrics:
+            self.finished = self.epoch >= self.epochs or self.step >= self.schedule_steps
+            if self.finished and self.val_set is not None and (not self.metrics or self.step_in_epoch):
                 self.validate()
             self.save()
         finally:

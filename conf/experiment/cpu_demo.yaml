@@ -36,6 +36,9 @@ trainer:
   epochs: 8
   num_workers: 1
   max_minutes: 19
+  # On a machine slower than planned the schedule is shortened to what fits in those 19
+  # minutes (it still ends at a learning rate of 0) instead of being cut at step ~1600.
+  fit_to_budget: true
   eval_size: null
   peak_threshold: 0.15   # gated scores are lower than LocNet's ~1 (the demo calibrates its own; 0.14 there)
   checkpoint_every_steps: 200

@@ -146,6 +146,32 @@ def test_time_budget_stops_and_resumes(tmp_path, shapes_root):
     assert more.step == 3 and more.elapsed_seconds > trainer.elapsed_seconds
 
 
+def test_fit_to_budget_ends_the_schedule_at_zero_inside_the_budget(tmp_path, shapes_root):
+    """4000 planned steps cannot fit a 6-second budget: the trainer times its first steps,
+    ends the poly schedule where the budget ends (learning rate 0 there, not cut mid-way),
+    finishes, and a rerun keeps that schedule instead of training on."""
+    budget_minutes = 6.0 / 60
+    trainer = make_trainer(tmp_path / "run", shapes_root, epochs=2000, max_minutes=budget_minutes, fit_to_budget=True)
+    assert trainer.total_steps == 4000
+    trainer.fit()
+    assert trainer.budget_fitted and trainer.finished
+    assert 30 <= trainer.step == trainer.schedule_steps < trainer.total_steps
+    assert trainer.scheduler.get_last_lr()[0] == pytest.approx(0.0, abs=1e-12)
+    again = make_trainer(tmp_path / "run", shapes_root, epochs=2000, max_minutes=budget_minutes, fit_to_budget=True)
+    assert (again.step, again.schedule_steps, again.finished) == (trainer.step, trainer.schedule_steps, True)
+    again.fit()
+    assert again.step == trainer.step
+
+
+def test_fit_to_budget_keeps_a_schedule_that_fits(tmp_path, shapes_root):
+    trainer = make_trainer(tmp_path / "run", shapes_root, epochs=20, max_minutes=10.0, fit_to_budget=True)
+    trainer.fit()
+    assert trainer.budget_fitted and trainer.finished and trainer.step == trainer.schedule_steps == 40
+    with pytest.raises(ValueError, match="fit_to_budget"):
+        make_trainer(tmp_path / "other", shapes_root, max_minutes=1.0, fit_to_budget=True,
+                     make_scheduler=lambda optimizer, total_iters: torch.optim.lr_scheduler.StepLR(optimizer, 10))
+
+
 @pytest.mark.slow
 def test_tiny_model_overfits_and_detects_at_the_original_scale(tmp_path):
     """A few samples at 96x96, trained at 64x64: F1 >= 0.95 at 5 px on them, both through
