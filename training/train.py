@@ -66,6 +66,9 @@ BEST = "best.pt"
 #: fit_to_budget: steps skipped before timing (loader start-up, first-call allocations), then timed
 FIT_WARMUP_STEPS = 5
 FIT_MEASURE_STEPS = 25
+#: fit_to_budget: the schedule is fitted again every this many steps, at the pace measured so far
+#: (checkpoints, epoch starts and a machine that slows down all count)
+FIT_REFIT_EVERY_STEPS = 100
 #: fit_to_budget: share of the budget the shortened schedule may fill (checkpoints, logging, noise)
 BUDGET_FILL = 0.95
 
@@ -149,8 +152,12 @@ class Trainer:
             pace, end the schedule earlier: PolynomialLR's ``total_iters`` becomes the steps
             that fit, so the learning rate reaches zero when the budget ends instead of
             being cut at a fifth of its peak (the demo's 2000 steps on a machine 1.65x
-            slower than planned stopped at step 1602). Decided once per run and stored in
-            the checkpoint, so a resumed run keeps the same schedule.
+            slower than planned stopped at step 1602). It is fitted again every
+            FIT_REFIT_EVERY_STEPS steps at the pace measured since the first timing, which
+            includes checkpoints and epoch starts (a first fit alone, from 25 bare steps,
+            still ran out of time at step 1800 of 1836); a refit only ever shortens the
+            schedule, and the recursive poly update still reaches zero at the new end. The
+            schedule is stored in the checkpoint, so a resumed run keeps it.
         max_steps: stop after this global step (tests, smoke runs); the LR schedule still
             spans ``epochs``.
         amp: "auto", "off", "bf16" (GPU, or CPU autocast where the CPU has bf16 units) or
@@ -351,14 +358,34 @@ class Trainer:
 
     def _fit_schedule(self, pace_seconds: float) -> None:
         """Shorten the LR schedule to the steps that fit the rest of the budget at this pace."""
+        first = not self.budget_fitted
         self.budget_fitted = True
         remaining = BUDGET_FILL * 60 * self.max_minutes - self.elapsed_seconds
         fits = self.step + max(1, math.floor(remaining / pace_seconds))
         if fits < self.schedule_steps:
             self.schedule_steps = fits
             self.scheduler.total_iters = fits  # the recursive poly update continues to 0 at `fits`
-            tqdm.write(f"[train] {pace_seconds:.3f} s a step: the schedule's {self.total_steps} steps do not fit "
-                       f"{self.max_minutes} min, so it ends at step {fits} (trainer.fit_to_budget)")
+            if first:
+                tqdm.write(f"[train] {pace_seconds:.3f} s a step: the schedule's {self.total_steps} steps do not "
+                           f"fit {self.max_minutes} min, so it ends at step {fits} (trainer.fit_to_budget)")
+            else:
+                tqdm.write(f"[train] step {self.step}: {pace_seconds:.3f} s a step so far, the schedule now ends at "
+                           f"step {fits} (trainer.fit_to_budget)")
+
+    def _time_steps(self, segment_steps: int, pace_start: tuple[int, float] | None) -> tuple[int, float] | None:
+        """fit_to_budget's clock: start timing after the warm-up, fit once the first steps are
+        timed, then again every FIT_REFIT_EVERY_STEPS; returns the (step, seconds) timing started at."""
+        if not self.fit_to_budget:
+            return pace_start
+        if segment_steps == FIT_WARMUP_STEPS:
+            return (self.step, self.elapsed_seconds)
+        if pace_start is None:
+            return None
+        timed = self.step - pace_start[0]
+        if timed == FIT_MEASURE_STEPS or (timed > FIT_MEASURE_STEPS and self.step % FIT_REFIT_EVERY_STEPS == 0):
+            pace = (self.elapsed_seconds - pace_start[1]) / timed
+            self._fit_schedule(broadcast_scalar(pace, self.context, self.device))
+        return pace_start
 
     def fit(self) -> dict[str, float]:
         """Train until the planned epochs, the step limit or the time budget; returns metrics."""
@@ -387,12 +414,7 @@ class Trainer:
                     self.elapsed_seconds = segment_base + time.monotonic() - segment_start
                     self._log_step(loss, parts, batch, outputs)
                     segment_steps += 1
-                    if self.fit_to_budget and not self.budget_fitted:
-                        if segment_steps == FIT_WARMUP_STEPS:
-                            pace_start = (self.step, self.elapsed_seconds)
-                        elif pace_start is not None and self.step - pace_start[0] >= FIT_MEASURE_STEPS:
-                            pace = (self.elapsed_seconds - pace_start[1]) / (self.step - pace_start[0])
-                            self._fit_schedule(broadcast_scalar(pace, self.context, self.device))
+                    pace_start = self._time_steps(segment_steps, pace_start)
                     if self.step >= self.schedule_steps:
                         stopped = True
                         break

@@ -163,6 +163,29 @@ def test_fit_to_budget_ends_the_schedule_at_zero_inside_the_budget(tmp_path, sha
     assert again.step == trainer.step
 
 
+def test_fit_to_budget_refits_when_the_pace_slows_and_still_ends_at_zero(tmp_path, shapes_root):
+    """A machine that slows down after the first timing (checkpoints, a busy neighbour):
+    the refit shortens the schedule from where it stands, a faster pace never lengthens
+    it again, and the recursive poly update reaches zero exactly at the new end."""
+    trainer = make_trainer(tmp_path / "run", shapes_root, epochs=2000, max_minutes=1.0, fit_to_budget=True)
+    for _ in range(300):
+        trainer.optimizer.step()
+        trainer.scheduler.step()
+    trainer.step, trainer.elapsed_seconds = 100, 10.0
+    trainer._fit_schedule(0.1)   # (0.95 * 60 - 10) / 0.1 = 470 more steps
+    assert trainer.schedule_steps == trainer.scheduler.total_iters == 570
+    trainer.step, trainer.elapsed_seconds = 300, 40.0
+    trainer._fit_schedule(0.2)   # (57 - 40) / 0.2 = 85 more
+    assert trainer.schedule_steps == trainer.scheduler.total_iters == 385
+    trainer._fit_schedule(0.01)  # faster now: the schedule stays where it is
+    assert trainer.schedule_steps == 385
+    assert trainer.scheduler.get_last_lr()[0] > 0
+    for _ in range(85):
+        trainer.optimizer.step()
+        trainer.scheduler.step()
+    assert trainer.scheduler.get_last_lr()[0] == pytest.approx(0.0, abs=1e-12)
+
+
 def test_fit_to_budget_keeps_a_schedule_that_fits(tmp_path, shapes_root):
     trainer = make_trainer(tmp_path / "run", shapes_root, epochs=20, max_minutes=10.0, fit_to_budget=True)
     trainer.fit()
