@@ -155,9 +155,11 @@ class Trainer:
             slower than planned stopped at step 1602). It is fitted again every
             FIT_REFIT_EVERY_STEPS steps at the pace measured since the first timing, which
             includes checkpoints and epoch starts (a first fit alone, from 25 bare steps,
-            still ran out of time at step 1800 of 1836); a refit only ever shortens the
-            schedule, and the recursive poly update still reaches zero at the new end. The
-            schedule is stored in the checkpoint, so a resumed run keeps it.
+            still ran out of time at step 1800 of 1836). A refit may also lengthen the
+            schedule again, up to the planned steps, when the pace has improved (a demo whose
+            pace read 0.646 s at step 100 ended at step 1673 after 16.2 of its 19 minutes);
+            the recursive poly update reaches zero at the new end either way. The schedule
+            is stored in the checkpoint, so a resumed run keeps it.
         max_steps: stop after this global step (tests, smoke runs); the LR schedule still
             spans ``epochs``.
         amp: "auto", "off", "bf16" (GPU, or CPU autocast where the CPU has bf16 units) or
@@ -357,20 +359,23 @@ class Trainer:
         return broadcast_flag(over, self.context, self.device)
 
     def _fit_schedule(self, pace_seconds: float) -> None:
-        """Shorten the LR schedule to the steps that fit the rest of the budget at this pace."""
+        """End the LR schedule at the steps that fit the rest of the budget at this pace, never
+        past the planned epochs: shorter when the machine is slower than planned, longer again
+        (up to the plan) when it has sped up since an earlier fit."""
         first = not self.budget_fitted
         self.budget_fitted = True
         remaining = BUDGET_FILL * 60 * self.max_minutes - self.elapsed_seconds
-        fits = self.step + max(1, math.floor(remaining / pace_seconds))
-        if fits < self.schedule_steps:
-            self.schedule_steps = fits
-            self.scheduler.total_iters = fits  # the recursive poly update continues to 0 at `fits`
-            if first:
-                tqdm.write(f"[train] {pace_seconds:.3f} s a step: the schedule's {self.total_steps} steps do not "
-                           f"fit {self.max_minutes} min, so it ends at step {fits} (trainer.fit_to_budget)")
-            else:
-                tqdm.write(f"[train] step {self.step}: {pace_seconds:.3f} s a step so far, the schedule now ends at "
-                           f"step {fits} (trainer.fit_to_budget)")
+        fits = min(self.total_steps, self.step + max(1, math.floor(remaining / pace_seconds)))
+        if fits == self.schedule_steps:
+            return
+        self.schedule_steps = fits
+        self.scheduler.total_iters = fits  # the recursive poly update continues to 0 at `fits`
+        if first:
+            tqdm.write(f"[train] {pace_seconds:.3f} s a step: the schedule's {self.total_steps} steps do not "
+                       f"fit {self.max_minutes} min, so it ends at step {fits} (trainer.fit_to_budget)")
+        else:
+            tqdm.write(f"[train] step {self.step}: {pace_seconds:.3f} s a step so far, the schedule now ends at "
+                       f"step {fits} (trainer.fit_to_budget)")
 
     def _time_steps(self, segment_steps: int, pace_start: tuple[int, float] | None) -> tuple[int, float] | None:
         """fit_to_budget's clock: start timing after the warm-up, fit once the first steps are

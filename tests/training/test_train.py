@@ -163,10 +163,11 @@ def test_fit_to_budget_ends_the_schedule_at_zero_inside_the_budget(tmp_path, sha
     assert again.step == trainer.step
 
 
-def test_fit_to_budget_refits_when_the_pace_slows_and_still_ends_at_zero(tmp_path, shapes_root):
+def test_fit_to_budget_refits_when_the_pace_changes_and_still_ends_at_zero(tmp_path, shapes_root):
     """A machine that slows down after the first timing (checkpoints, a busy neighbour):
-    the refit shortens the schedule from where it stands, a faster pace never lengthens
-    it again, and the recursive poly update reaches zero exactly at the new end."""
+    the refit shortens the schedule from where it stands; one that speeds up again gets
+    the steps back, never more than the planned epochs; and the recursive poly update
+    reaches zero exactly at the final end."""
     trainer = make_trainer(tmp_path / "run", shapes_root, epochs=2000, max_minutes=1.0, fit_to_budget=True)
     for _ in range(300):
         trainer.optimizer.step()
@@ -177,7 +178,11 @@ def test_fit_to_budget_refits_when_the_pace_slows_and_still_ends_at_zero(tmp_pat
     trainer.step, trainer.elapsed_seconds = 300, 40.0
     trainer._fit_schedule(0.2)   # (57 - 40) / 0.2 = 85 more
     assert trainer.schedule_steps == trainer.scheduler.total_iters == 385
-    trainer._fit_schedule(0.01)  # faster now: the schedule stays where it is
+    trainer._fit_schedule(0.1)   # faster again: (57 - 40) / 0.1 = 170 more
+    assert trainer.schedule_steps == trainer.scheduler.total_iters == 470
+    trainer._fit_schedule(0.001)  # far faster: capped at the planned 4000 steps
+    assert trainer.schedule_steps == trainer.total_steps == 4000
+    trainer._fit_schedule(0.2)
     assert trainer.schedule_steps == 385
     assert trainer.scheduler.get_last_lr()[0] > 0
     for _ in range(85):
