@@ -33,6 +33,13 @@ generation:
 
 # Overrides for conf/train.yaml (the demo adds synthetic_root and run_dir).
 train_overrides: [experiment=cpu_demo]
+# The whole demo's wall-clock budget: training gets what this invocation's generation left,
+# less after_training_minutes, at most cpu_demo's trainer.max_minutes (19) and at least
+# min_training_minutes (pipeline.demo.training_minutes). Measured on a 2-core machine:
+# evaluation 0.4 min, shift suite 3.5 min from scratch. null: train for trainer.max_minutes.
+budget_minutes: 30
+after_training_minutes: 4.5
+min_training_minutes: 5
 
 calibration_images: 100     # training images used to pick the detection threshold
 candidate_threshold: 0.05   # peaks kept for the threshold sweep

@@ -29,7 +29,15 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from dataset_contract import DatasetError, open_dataset
-from dataset_contract.cli import InputError, check_integer, check_output_folder, one_line, reports, run_app
+from dataset_contract.cli import (
+    InputError,
+    check_integer,
+    check_output_folder,
+    check_positive_number,
+    one_line,
+    reports,
+    run_app,
+)
 from dataset_contract.io import atomic_write_bytes
 from dataset_contract.resources import config_path
 from pipeline.stages import calibrate_threshold, detector_dataset_args, evaluate_split, generate
@@ -188,6 +196,10 @@ def check_inputs(cfg: DictConfig) -> None:
         check_integer(f"generation.{split}.seed", gen[split].seed, 0)
     check_integer("threads", cfg.threads, 1)
     check_integer("calibration_images", cfg.calibration_images, 1)
+    check_positive_number("budget_minutes", cfg.get("budget_minutes"))
+    if cfg.get("budget_minutes") is not None:
+        check_positive_number("min_training_minutes", cfg.min_training_minutes, allow_none=False)
+        check_positive_number("after_training_minutes", cfg.after_training_minutes, allow_none=False)
     overrides = [*cfg.train_overrides, f"synthetic_root={Path(cfg.data_root) / 'train'}", f"run_dir={out / 'train'}"]
     try:
         train_cfg = compose(config_name="train", overrides=overrides)
@@ -238,9 +250,30 @@ def train(cfg: DictConfig) -> TrainedRun:
     run_dir = out / "train"
     train_cfg = compose(config_name="train", overrides=[*cfg.train_overrides, f"synthetic_root={train_root}",
                                                         f"run_dir={run_dir}"])
+    train_cfg.trainer.max_minutes = training_minutes(cfg, train_cfg.trainer.max_minutes,
+                                                     (time.monotonic() - start) / 60)
     train_run(train_cfg)
     timings["training (this invocation)"] = time.monotonic() - t
     return TrainedRun(train_root, test_root, run_dir / "last.pt", timings, start)
+
+
+def training_minutes(cfg: DictConfig, configured: float | None, spent_minutes: float) -> float | None:
+    """The training budget that keeps the whole demo inside ``cfg.budget_minutes``: what this
+    invocation's generation left, less ``after_training_minutes`` for the evaluation and the
+    shift suite, never more than the training config's own ``trainer.max_minutes`` and never
+    under ``min_training_minutes``. A machine that simulates slowly then trains for less
+    instead of running past the budget (fit_to_budget ends the schedule inside it)."""
+    budget = cfg.get("budget_minutes")
+    if budget is None:
+        return configured
+    left = float(budget) - spent_minutes - float(cfg.after_training_minutes)
+    minutes = max(float(cfg.min_training_minutes), left)
+    if configured is not None and minutes >= float(configured):
+        return configured
+    note = "" if minutes == left else f" (the floor min_training_minutes; the demo will run past {budget} min)"
+    print(f"[demo] generation took {spent_minutes:.1f} min: training gets {minutes:.1f} min{note} to keep the demo "
+          f"inside budget_minutes={budget} with after_training_minutes={cfg.after_training_minutes}", flush=True)
+    return minutes
 
 
 def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root: Path, test_root: Path,
