@@ -49,7 +49,9 @@ budget_minutes: 5           # training time per run (trainer.max_minutes); 6 run
 # epochs: auto sizes each method's LR schedule to end inside the budget: a probe of
 # 1 + probe_steps + twice 4 x probe_steps steps measures the method's step time once: the shorter
 # long segment minus the probe_steps one (other CPU work only adds time; out/probe/<method>.json), then
-# epochs = floor(budget_fill x budget / (step time x steps per epoch)), at most max_epochs.
+# epochs = budget_fill x budget / (step time x steps per epoch), at most max_epochs, rounded up when
+# the trainer fits its schedule to the budget (fit_to_budget, as cpu_demo) and down otherwise: rounded
+# down, 22 Dec's heatmap runs planned 1 epoch for a fit of 1.999 and trained 2.2 of their 5 minutes.
 # An integer trains that many epochs (cut off by the budget if they do not fit).
 epochs: auto
 probe_steps: 10             # >= 2 (the probe trains 1 + 9 x this many steps)

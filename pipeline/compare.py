@@ -158,7 +158,13 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
 def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path) -> int | None:
     """The run's epochs: stored in its run_dir on first use (a resumed run must plan the same
     number of steps), an integer ``epochs``, or for ``epochs: auto`` what the method's
-    measured step time fits into ``budget_fill`` of the budget."""
+    measured step time fits into ``budget_fill`` of the budget.
+
+    Whole epochs rounded down left most of some budgets unused (22 Dec: the heatmap runs
+    planned 1 epoch for a fit of 1.999 and trained 2.2 of their 5 minutes). Where the
+    recipe's trainer fits its schedule to the budget itself (``trainer.fit_to_budget``, on
+    in cpu_demo), the epochs are rounded up instead: the trainer ends the schedule where the
+    budget ends, so every method trains for the whole budget."""
     plan = spec.run_dir / PLAN_FILE
     if plan.is_file():
         return int(json.loads(plan.read_text())["epochs"])
@@ -168,9 +174,18 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path) -> int | No
         probe = probe_step_seconds(cfg, spec.method, train_root)
         fits = float(cfg.budget_fill) * 60 * float(cfg.budget_minutes) / (
             probe["step_seconds"] * max(1, probe["steps_per_epoch"]))
-        epochs = int(min(int(cfg.max_epochs), max(1, math.floor(fits))))
+        rounded = math.ceil(fits) if trainer_fits_budget(cfg, spec, train_root) else math.floor(fits)
+        epochs = int(min(int(cfg.max_epochs), max(1, rounded)))
     atomic_write_json(plan, {"epochs": epochs, "budget_minutes": float(cfg.budget_minutes), "probe": probe})
     return epochs
+
+
+def trainer_fits_budget(cfg: DictConfig, spec: RunSpec, train_root: Path) -> bool:
+    """Whether the run's composed training config has ``trainer.fit_to_budget`` on."""
+    from hydra import compose
+
+    train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
+    return bool(train_cfg.trainer.get("fit_to_budget", False))
 
 
 def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:

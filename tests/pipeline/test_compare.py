@@ -109,3 +109,27 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         again = run(cfg)  # everything done: no training, no scoring, same table
         assert [r["f1@20px"] for r in again["rows"]] == [r["f1@20px"] for r in result["rows"]]
         assert scored == {name: (out / "runs" / name / "compare_eval.json").stat().st_mtime_ns for name in runs}
+
+
+def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(tmp_path):
+    """A probe that fits 1.5 epochs into the budget: with cpu_demo's fit_to_budget the plan is
+    2 epochs (the trainer ends the schedule where the budget ends, so the whole budget is
+    used), without it 1 (a plan that does not fit would be cut with its LR still high)."""
+    from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs
+
+    train_root = tmp_path / "train"
+    for fit_to_budget, expected in ((True, 2), (False, 1)):
+        out = tmp_path / f"fit_{fit_to_budget}"
+        (out / "probe").mkdir(parents=True)
+        step = 0.9 * 60 * 5.0 / (1.5 * 250)
+        (out / "probe" / "cedirnet.json").write_text(json.dumps(
+            {"step_seconds": step, "steps_per_epoch": 250, "probe_steps": 10,
+             "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root)}))
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            cfg = compose(config_name="compare", overrides=[
+                f"out={out}", "budget_minutes=5", "budget_fill=0.9", "probe_steps=10",
+                f'train_overrides=["experiment=cpu_demo","trainer.fit_to_budget={str(fit_to_budget).lower()}"]'])
+            spec = RunSpec("cedirnet", 0, out / "cedirnet_seed0")
+            spec.run_dir.mkdir()
+            assert planned_epochs(cfg, spec, train_root) == expected
+            assert planned_epochs(cfg, spec, train_root) == expected  # stored: a resumed run plans the same
