@@ -12,4 +12,5 @@ header: |-
   Examples:
     python -m pipeline.demo
     python -m pipeline.demo out=runs/small generation.train.n=100 generation.test.n=20 shift_suite.enabled=false
-    python -m pipeline.demo 'train_overrides=["experiment=cpu_demo","trainer.max_minutes=25"]'
+    python -m pipeline.demo budget_minutes=null 'train_overrides=["experiment=cpu_demo","trainer.max_minutes=25"]'
+    (budget_minutes, 30 by default, caps training at what generation left of the whole run)
