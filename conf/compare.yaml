@@ -19,6 +19,11 @@ demo_overrides: []
 # conf/method names; detr and deformable_detr (transformers, the "detr" extra) are offered but not
 # in the default list: DETR-style training converges in hundreds of epochs, not in a 5 min budget.
 methods: [cedirnet, heatmap, centernet, faster_rcnn]
+# A method's own CPU-scale settings (conf/train.yaml overrides after the shared recipe), as the
+# demo trains it: CeDiRNet's hard background (training/losses.py; CenterNet's focal loss is its
+# counterpart). 22 Dec, 5-minute runs, seeds 0 and 1: F1@20 46.0 and 42.5 without, 50.3 and 46.5 with.
+method_overrides:
+  cedirnet: [loss.hard_background_gamma=2.0]
 # Every method's CPU-scale model: MobileNetV2 with the offline ImageNet weights.
 models:
   cedirnet: mobilenetv2
@@ -61,7 +66,7 @@ max_epochs: 30
 # Scoring, as the demo: the threshold picked on training images, the test set at its native
 # resolution, the paper's protocol (one-to-one matching, per-image averaged).
 calibration_images: 100
-candidate_threshold: 0.05
+candidate_threshold: 0.001   # as the demo: the calibration's sweep must reach below the best threshold
 tau: 20px                   # the headline tolerance; F1 at 10 and 5 px come with it
 
 hydra:

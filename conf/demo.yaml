@@ -31,8 +31,10 @@ generation:
     seed: 2
     overrides: [textures.split=test]   # texture parameters never used in training
 
-# Overrides for conf/train.yaml (the demo adds synthetic_root and run_dir).
-train_overrides: [experiment=cpu_demo]
+# Overrides for conf/train.yaml (the demo adds synthetic_root and run_dir). The hard background
+# (training/losses.py): in make compare's 5-minute runs (22 Dec, seeds 0 and 1, RGB) F1@20 went
+# from 46.0 and 42.5 to 50.3 and 46.5, precision from 35 to 42 % at the same recall.
+train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0]
 # The whole demo's wall-clock budget: training gets what this invocation's generation left,
 # less after_training_minutes, at most cpu_demo's trainer.max_minutes (19) and at least
 # min_training_minutes (pipeline.demo.training_minutes). Measured on a 2-core machine:
@@ -42,7 +44,10 @@ after_training_minutes: 4.5
 min_training_minutes: 5
 
 calibration_images: 100     # training images used to pick the detection threshold
-candidate_threshold: 0.05   # peaks kept for the threshold sweep
+# Peaks kept for the threshold sweep. Gated scores of a hard-background model are low (the best
+# threshold on training images was 0.002-0.007 in 22 Dec's trials), and at 0.05 the sweep had no
+# lower thresholds to try: the calibration's choice sat at the floor.
+candidate_threshold: 0.001
 gallery_images: 16
 report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the report's breakdown table
 # (the ViCoS configuration class, tag `configuration`, has its own table in the paper's class order)

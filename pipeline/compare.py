@@ -98,10 +98,12 @@ def method_channels(cfg: DictConfig, method: str) -> str:
 
 def train_overrides(cfg: DictConfig, spec: RunSpec, train_root: Path, epochs: int | None = None) -> list[str]:
     """conf/train.yaml overrides of one run: the shared recipe, the method and its model,
-    the input channels, the seed, the budget and a data cache shared by all runs (keyed by
-    the dataset and preprocessing, so every run reads the same resized images)."""
+    the method's own CPU-scale settings (``method_overrides``), the input channels, the seed,
+    the budget and a data cache shared by all runs (keyed by the dataset and preprocessing,
+    so every run reads the same resized images)."""
     channels = method_channels(cfg, spec.method)
-    overrides = [*cfg.train_overrides, f"method={spec.method}", f"model={cfg.models[spec.method]}",
+    own = list((cfg.get("method_overrides") or {}).get(spec.method) or [])
+    overrides = [*cfg.train_overrides, f"method={spec.method}", f"model={cfg.models[spec.method]}", *own,
                  f"model.in_channels={3 if channels == 'rgb' else 4}", f"data.channels={channels}",
                  f"seed={spec.seed}", f"synthetic_root={train_root}", f"run_dir={spec.run_dir}",
                  f"name=compare_{spec.name}", f"trainer.max_minutes={float(cfg.budget_minutes)}",
@@ -404,6 +406,15 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
     for index, seed in enumerate(seeds):
         check_integer(f"seeds[{index}]", seed, 0)
     _string_list(cfg, "seeded_methods")
+    own = cfg.get("method_overrides") or {}
+    if not OmegaConf.is_dict(own) and own != {}:
+        raise InputError(f"method_overrides must map a method to a list of conf/train.yaml overrides, got {own!r}")
+    for method, extra in own.items():
+        if method not in known:
+            raise InputError(f"method_overrides.{method}: unknown method; available (conf/method): {', '.join(known)}")
+        if not OmegaConf.is_list(extra) or not all(isinstance(item, str) for item in extra):
+            raise InputError(f"method_overrides.{method} must be a list of overrides, e.g. "
+                             f"[loss.hard_background_gamma=2.0], got {extra!r}")
     plan_runs(cfg)  # seeded_methods within methods, a model for every method
     models = _names("model")
     for method in methods:
@@ -437,10 +448,10 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
         try:
             check_train_config(compose(config_name="train", overrides=train_overrides(cfg, spec, train_root, epochs)),
                                data=False)  # the data is generated first
-        except HydraException as err:
-            raise InputError(f"train_overrides (method={method}): {one_line(err)}") from None
-        except InputError as err:
-            raise InputError(f"train_overrides (method={method}): {err}") from None
+        except (HydraException, InputError) as err:
+            where = "train_overrides" + (f" or method_overrides.{method}" if own.get(method) else "")
+            message = one_line(err) if isinstance(err, HydraException) else str(err)
+            raise InputError(f"{where} (method={method}): {message}") from None
     return demo_cfg
 
 

@@ -19,6 +19,15 @@ They are parameters of this module, so ``optimizer = Adam(list(model.parameters(
 list(loss.parameters()))`` trains them (the reference implementation never did).
 Without uncertainty weighting: L = L_phi + L_theta. Without angle regression: L = L_phi
 and the uncertainty parameters are unused (one task has nothing to balance).
+
+Hard background (``hard_background_gamma`` > 0; 0 is the paper's loss): the background's
+half of the weight is spread over its pixels in proportion to (error / mean background
+error) ** gamma (detached, capped at ``hard_background_cap`` times the mean) instead of
+evenly. Why: a false corner (a fold's right angle, the corner of a book) is a few hundred
+pixels whose directions converge and whose predicted distance is small, in a background of
+~65,000 pixels; spread evenly, its share of L_phi is a fraction of a percent however wrong
+it is, which is where the CPU-scale detectors' false detections come from (README, "Where
+the errors are"). The background keeps its half, so the corner boxes are not starved.
 """
 
 from __future__ import annotations
@@ -30,10 +39,17 @@ from torch import nn
 class CeDiRNetLoss(nn.Module):
     """Direction + orientation L1 losses, optionally balanced by learned uncertainties."""
 
-    def __init__(self, uncertainty_weighting: bool = True, predict_angle: bool = True) -> None:
+    def __init__(self, uncertainty_weighting: bool = True, predict_angle: bool = True,
+                 hard_background_gamma: float = 0.0, hard_background_cap: float = 20.0) -> None:
         super().__init__()
         self.uncertainty_weighting = bool(uncertainty_weighting)
         self.predict_angle = bool(predict_angle)
+        if not hard_background_gamma >= 0:
+            raise ValueError(f"loss.hard_background_gamma must be >= 0, got {hard_background_gamma}")
+        if not hard_background_cap >= 1:
+            raise ValueError(f"loss.hard_background_cap must be >= 1, got {hard_background_cap}")
+        self.hard_background_gamma = float(hard_background_gamma)
+        self.hard_background_cap = float(hard_background_cap)
         if self.uncertainty_weighting and self.predict_angle:
             self.log_sigma_direction = nn.Parameter(torch.zeros(()))
             self.log_sigma_orientation = nn.Parameter(torch.zeros(()))
@@ -65,7 +81,11 @@ class CeDiRNetLoss(nn.Module):
             raise ValueError(f"direction output {tuple(prediction.shape)} and target "
                              f"{tuple(targets['direction'].shape)} differ in shape")
         weight = targets["direction_weight"].to(prediction.dtype)
-        direction_loss = ((prediction - targets["direction"]).abs() * weight).sum(dim=(1, 2, 3)).mean()
+        error = (prediction - targets["direction"]).abs()
+        if self.hard_background_gamma > 0 and "orientation_mask" in targets:
+            weight = self._focus_background(weight, error.detach().mean(dim=1, keepdim=True),
+                                            targets["orientation_mask"].to(prediction.dtype))
+        direction_loss = (error * weight).sum(dim=(1, 2, 3)).mean()
 
         zero = direction_loss.new_zeros(())
         if self.predict_angle:
@@ -98,3 +118,14 @@ class CeDiRNetLoss(nn.Module):
             "sigma_orientation": sigma_orientation,
         }
         return total, parts
+
+    def _focus_background(self, weight: torch.Tensor, error: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
+        """(B, 1, H, W) weights with each image's background share moved onto its hard pixels."""
+        background = (boxes == 0) & (weight > 0)
+        count = background.sum(dim=(1, 2, 3), keepdim=True).clamp_min(1)
+        share = (weight * background).sum(dim=(1, 2, 3), keepdim=True)
+        mean_error = (error * background).sum(dim=(1, 2, 3), keepdim=True) / count
+        relative = (error / mean_error.clamp_min(1e-6)).clamp(1e-3, self.hard_background_cap)
+        focus = relative.pow(self.hard_background_gamma) * background
+        focus = focus / focus.sum(dim=(1, 2, 3), keepdim=True).clamp_min(1e-12)
+        return torch.where(background, share * focus, weight)

@@ -69,6 +69,11 @@ def test_shift_suite_without_a_demo_model(workdir):
     (['demo_overrides=["generation.train.n=0"]'], ["demo_overrides", "generation.train.n"]),
     (['train_overrides=["trainer.batch_size=0"]'], ["train_overrides", "trainer.batch_size"]),
     (["budget_minutess=3"], ["budget_minutess"]),               # a typo'd key: Hydra's error, on one line
+    (['method_overrides={cedirnett: ["loss.hard_background_gamma=1.0"]}'], ["method_overrides", "cedirnett"]),
+    (['+method_overrides.cedirnett=["loss.hard_background_gamma=1.0"]'], ["method_overrides.cedirnett", "conf/method"]),
+    (['method_overrides.cedirnet=["loss.hard_background_gama=1.0"]'],
+     ["method_overrides.cedirnet", "hard_background_gama"]),
+    (["method_overrides={cedirnet: 3}"], ["method_overrides.cedirnet", "list"]),
 ])
 def test_compare_refuses_bad_settings_before_generating_or_training(workdir, args, named):
     _refused(workdir, "pipeline.compare", "compare", [f"out={workdir / 'compare'}", *args], named)

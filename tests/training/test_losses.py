@@ -98,3 +98,36 @@ def test_missing_orientation_output_is_a_clear_error():
         CeDiRNetLoss()({"direction": targets["direction"]}, targets)
     with pytest.raises(KeyError, match="direction_weight"):
         CeDiRNetLoss()({"direction": targets["direction"]}, {"direction": targets["direction"]})
+
+
+def test_hard_background_moves_the_background_share_onto_wrong_pixels():
+    targets = _targets()
+    outputs = _outputs_from(targets, direction_offset=0.01)
+    with torch.no_grad():
+        outputs["direction"][0, :, 40:46, 50:60] += 1.0  # a false sink far from both corners
+    even = CeDiRNetLoss(uncertainty_weighting=False)
+    focused = CeDiRNetLoss(uncertainty_weighting=False, hard_background_gamma=1.0)
+    _, even_parts = even(outputs, targets)
+    _, focused_parts = focused(outputs, targets)
+    # evenly spread, the 60-pixel sink is ~2 % of the background; focused, it carries most of it
+    assert float(focused_parts["direction"]) > 5 * float(even_parts["direction"])
+    error = (outputs["direction"] - targets["direction"]).abs().detach().mean(dim=1, keepdim=True)
+    weight = focused._focus_background(targets["direction_weight"], error, targets["orientation_mask"])
+    background = (targets["orientation_mask"] == 0) & (targets["direction_weight"] > 0)
+    for image in range(2):  # each image's background keeps its share; the boxes keep theirs
+        share = (targets["direction_weight"][image] * background[image]).sum()
+        assert float((weight[image] * background[image]).sum()) == pytest.approx(float(share), rel=1e-5)
+        inside = ~background[image]
+        assert torch.equal(weight[image][inside], targets["direction_weight"][image][inside])
+    sink = weight[0, 0, 40:46, 50:60].sum() / (weight[0] * background[0]).sum()
+    assert float(sink) > 0.5
+
+
+def test_hard_background_gamma_zero_is_the_paper_loss():
+    targets = _targets()
+    outputs = _outputs_from(targets, direction_offset=0.3, orientation_offset=0.1)
+    total_paper, _ = CeDiRNetLoss()(outputs, targets)
+    total_zero, _ = CeDiRNetLoss(hard_background_gamma=0.0)(outputs, targets)
+    assert float(total_zero.detach()) == float(total_paper.detach())
+    with pytest.raises(ValueError, match="hard_background_gamma"):
+        CeDiRNetLoss(hard_background_gamma=-1.0)
