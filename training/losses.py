@@ -71,7 +71,8 @@ class CeDiRNetLoss(nn.Module):
             (total, parts) with parts "direction", "orientation", "sigma_direction",
             "sigma_orientation", "total" (scalars, detached).
         """
-        for key in ("direction", "direction_weight"):
+        needed = ("direction", "direction_weight") + (("orientation_mask",) if self.hard_background_gamma > 0 else ())
+        for key in needed:
             if key not in targets:
                 raise KeyError(f"CeDiRNetLoss needs targets[{key!r}]; got keys {sorted(targets)}")
         if "direction" not in outputs:
@@ -82,7 +83,7 @@ class CeDiRNetLoss(nn.Module):
                              f"{tuple(targets['direction'].shape)} differ in shape")
         weight = targets["direction_weight"].to(prediction.dtype)
         error = (prediction - targets["direction"]).abs()
-        if self.hard_background_gamma > 0 and "orientation_mask" in targets:
+        if self.hard_background_gamma > 0:  # the boxes (orientation_mask) keep the paper's weights
             weight = self._focus_background(weight, error.detach().mean(dim=1, keepdim=True),
                                             targets["orientation_mask"].to(prediction.dtype))
         direction_loss = (error * weight).sum(dim=(1, 2, 3)).mean()
