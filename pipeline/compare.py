@@ -157,7 +157,7 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     return measured
 
 
-def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path) -> int | None:
+def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path, train_cfg: DictConfig) -> int:
     """The run's epochs: stored in its run_dir on first use (a resumed run must plan the same
     number of steps), an integer ``epochs``, or for ``epochs: auto`` what the method's
     measured step time fits into ``budget_fill`` of the budget.
@@ -165,8 +165,9 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path) -> int | No
     Whole epochs rounded down left most of some budgets unused (22 Dec: the heatmap runs
     planned 1 epoch for a fit of 1.999 and trained 2.2 of their 5 minutes). Where the
     recipe's trainer fits its schedule to the budget itself (``trainer.fit_to_budget``, on
-    in cpu_demo), the epochs are rounded up instead: the trainer ends the schedule where the
-    budget ends, so every method trains for the whole budget."""
+    in cpu_demo, read from the run's composed ``train_cfg``), the epochs are rounded up
+    instead: the trainer ends the schedule where the budget ends, so every method trains for
+    the whole budget."""
     plan = spec.run_dir / PLAN_FILE
     if plan.is_file():
         return int(json.loads(plan.read_text())["epochs"])
@@ -176,18 +177,10 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path) -> int | No
         probe = probe_step_seconds(cfg, spec.method, train_root)
         fits = float(cfg.budget_fill) * 60 * float(cfg.budget_minutes) / (
             probe["step_seconds"] * max(1, probe["steps_per_epoch"]))
-        rounded = math.ceil(fits) if trainer_fits_budget(cfg, spec, train_root) else math.floor(fits)
+        rounded = math.ceil(fits) if train_cfg.trainer.get("fit_to_budget", False) else math.floor(fits)
         epochs = int(min(int(cfg.max_epochs), max(1, rounded)))
     atomic_write_json(plan, {"epochs": epochs, "budget_minutes": float(cfg.budget_minutes), "probe": probe})
     return epochs
-
-
-def trainer_fits_budget(cfg: DictConfig, spec: RunSpec, train_root: Path) -> bool:
-    """Whether the run's composed training config has ``trainer.fit_to_budget`` on."""
-    from hydra import compose
-
-    train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
-    return bool(train_cfg.trainer.get("fit_to_budget", False))
 
 
 def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
@@ -197,9 +190,11 @@ def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     from training.train import run as train_run
 
     spec.run_dir.mkdir(parents=True, exist_ok=True)
-    epochs = planned_epochs(cfg, spec, train_root)
+    train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
+    epochs = planned_epochs(cfg, spec, train_root, train_cfg)
     print(f"[compare] train {spec.name}: {epochs} epochs within {cfg.budget_minutes} min", flush=True)
-    train_run(compose(config_name="train", overrides=train_overrides(cfg, spec, train_root, epochs)))
+    train_cfg.trainer.epochs = epochs  # as the override trainer.epochs=N would
+    train_run(train_cfg)
 
 
 def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path) -> dict[str, Any]:
@@ -407,7 +402,7 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
         check_integer(f"seeds[{index}]", seed, 0)
     _string_list(cfg, "seeded_methods")
     own = cfg.get("method_overrides") or {}
-    if not OmegaConf.is_dict(own) and own != {}:
+    if not isinstance(own, (dict, DictConfig)):
         raise InputError(f"method_overrides must map a method to a list of conf/train.yaml overrides, got {own!r}")
     for method, extra in own.items():
         if method not in known:

@@ -115,7 +115,7 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
     """A probe that fits 1.5 epochs into the budget: with cpu_demo's fit_to_budget the plan is
     2 epochs (the trainer ends the schedule where the budget ends, so the whole budget is
     used), without it 1 (a plan that does not fit would be cut with its LR still high)."""
-    from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs
+    from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs, train_overrides
 
     train_root = tmp_path / "train"
     for fit_to_budget, expected in ((True, 2), (False, 1)):
@@ -131,5 +131,6 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
                 f'train_overrides=["experiment=cpu_demo","trainer.fit_to_budget={str(fit_to_budget).lower()}"]'])
             spec = RunSpec("cedirnet", 0, out / "cedirnet_seed0")
             spec.run_dir.mkdir()
-            assert planned_epochs(cfg, spec, train_root) == expected
-            assert planned_epochs(cfg, spec, train_root) == expected  # stored: a resumed run plans the same
+            train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
+            assert planned_epochs(cfg, spec, train_root, train_cfg) == expected
+            assert planned_epochs(cfg, spec, train_root, train_cfg) == expected  # stored: a resumed run plans the same
