@@ -19,7 +19,8 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
 (b) Inference from a full-HD frame: ``GraspPointDetector.predict`` on a 1920x1080 RGB
     (+ depth for RGB-D) frame (resize, normalisation, forward, decoding, mapping back)
     against the bare forward of the same network on the already prepared input at the
-    method's resolution (455x256 for short side 256). Target: <= 1.15. For CeDiRNet the
+    method's resolution (455x256 for short side 256), each repetition timing the sides
+    back to back; the figure is the median of the repetitions' ratios. Target: <= 1.15. For CeDiRNet the
     network is DenseRegNet + LocNet (one ONNX graph); the ratio against that graph is
     printed as well, since LocNet is a learned part of the model rather than decoding.
 
@@ -173,10 +174,15 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
                 start = time.perf_counter()
                 fn()
                 times.append(time.perf_counter() - start)
-    result = {"bare_forward_s": statistics.median(timed[0][1]), "end_to_end_s": statistics.median(timed[1][1]),
-              "network_shape": tuple(x.shape[-2:])}
+    # Each repetition's ratio from its own adjacent timings, then the median (as the training
+    # rounds): the machine's speed drifts, and a ratio of medians would mix two speeds.
+    full = timed[1][1]
+    result = {"bare_forward_s": statistics.median(timed[0][1]), "end_to_end_s": statistics.median(full),
+              "network_shape": tuple(x.shape[-2:]),
+              "ratio": statistics.median(f / b for f, b in zip(full, timed[0][1]))}
     if graph_fn is not None:
         result["graph_forward_s"] = statistics.median(timed[2][1])
+        result["ratio_graph"] = statistics.median(f / g for f, g in zip(full, timed[2][1]))
     return result
 
 
@@ -221,13 +227,13 @@ def main() -> None:
                       f"{1000 * t['startup_s']:.0f} ms once per fit()", flush=True)
             if not args.skip_inference:
                 r = bench_inference(method, workdir, repeats, args.size, args.channels)
-                row["infer"] = r["end_to_end_s"] / r["bare_forward_s"]
+                row["infer"] = r["ratio"]
                 h, w = r["network_shape"]
                 print(f"{method:>12s} infer: bare forward at {w}x{h} {1000 * r['bare_forward_s']:7.1f} ms, "
                       f"1920x1080 -> detections {1000 * r['end_to_end_s']:7.1f} ms -> {row['infer']:.3f}x "
-                      f"(target <= 1.15)", flush=True)
+                      f"(median of {repeats} repetitions' ratios; target <= 1.15)", flush=True)
                 if "graph_forward_s" in r:
-                    row["infer_graph"] = r["end_to_end_s"] / r["graph_forward_s"]
+                    row["infer_graph"] = r["ratio_graph"]
                     print(f"{method:>12s} infer: network graph (DenseRegNet + LocNet, as exported to ONNX) "
                           f"{1000 * r['graph_forward_s']:7.1f} ms -> {row['infer_graph']:.3f}x", flush=True)
             rows.append(row)

@@ -34,7 +34,12 @@ generation:
 # Overrides for conf/train.yaml (the demo adds synthetic_root and run_dir). The hard background
 # (training/losses.py): in make compare's 5-minute runs (22 Dec, seeds 0 and 1, RGB) F1@20 went
 # from 46.0 and 42.5 to 50.3 and 46.5, precision from 35 to 42 % at the same recall.
-train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0]
+# The demo fills its training minutes: up to 24 epochs, and cpu_demo's trainer.fit_to_budget ends
+# the LR schedule at the steps the budget holds at the measured pace (a fast machine used to stop
+# at 8 epochs with minutes to spare). amp=native: bf16 autocast where the CPU has bf16 units
+# (1.25x faster steps on a 2-core AMD EPYC), fp32 elsewhere. 24 Dec, on the same sets: 8 epochs
+# fp32 (2000 steps, 8.2 min) 58.1; 8 epochs bf16 (2000 steps, 7.2 min) 57.8; 16 epochs bf16 (4047 steps, 14.2 min) 60.3.
+train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=24]
 # The whole demo's wall-clock budget: training gets what this invocation's generation left,
 # less after_training_minutes, at most cpu_demo's trainer.max_minutes (19) and at least
 # min_training_minutes (pipeline.demo.training_minutes). Measured on a 2-core machine:

@@ -35,7 +35,8 @@ trainer:
   num_workers: 2
   seed: ${seed}
   device: auto             # auto: the (local) GPU when there is one, else CPU
-  amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU; bf16 opts in on CPU (AMX)
+  amp: auto                # auto: bf16 (or fp16 + GradScaler) on GPU, off on CPU; native: as auto on GPU,
+                           # bf16 on a CPU with bf16 units (AVX512-BF16, AMX), else off; bf16: forced
   channels_last: true      # NHWC activations (1.6x on CPU with oneDNN, the tensor-core layout on GPU)
   flush_denormal: true     # CPU: subnormal floats as zero (x86 is 10-100x slower on them; Faster R-CNN 3.4 -> 1.0 s a step)
   resume: auto             # auto: continue from run_dir/last.pt when it exists; true: must; false: start over

@@ -96,28 +96,43 @@ class TrainingModule(nn.Module):
         return self.method.training_forward(self.model, self.loss, image, targets, corners or [], angles or [])
 
 
+def cpu_has_bf16_units() -> bool:
+    """Whether this CPU multiplies bf16 natively (AVX512-BF16 or AMX tiles). Elsewhere CPU
+    autocast emulates bf16 and a step gets slower, not faster."""
+    probes = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
+    return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
+
+
+AMP_MODES = ("auto", "native", "off", "bf16", "fp16")
+
+
 @dataclass(frozen=True)
 class AmpSettings:
     """Mixed precision: bf16 on GPUs that support it (no scaler needed), fp16 with a
-    GradScaler on older GPUs. On CPU ``auto`` means off (fp32 is the safe default), and
-    ``amp=bf16`` opts in to CPU autocast, which pays off on CPUs with AMX or AVX512-BF16
-    (1.2x for the CPU demo model on this machine's Xeon) and costs time elsewhere."""
+    GradScaler on older GPUs. On CPU ``auto`` means off (fp32 is the safe default);
+    ``native`` is ``auto`` on a GPU and bf16 autocast on a CPU with bf16 units
+    (:func:`cpu_has_bf16_units`), off on one without: the CPU demo model's step went from
+    262 to 210 ms on a 2-core AMD EPYC with AVX512-BF16, and 6 % faster on a Xeon, while
+    emulated bf16 would slow it down. ``bf16`` forces CPU autocast either way."""
 
     enabled: bool
     dtype: torch.dtype
     use_scaler: bool
 
     @staticmethod
-    def resolve(mode: str, device: torch.device) -> AmpSettings:
-        if mode not in ("auto", "off", "bf16", "fp16"):
-            raise ValueError(f"amp must be auto, off, bf16 or fp16, got {mode!r}")
+    def resolve(mode: str, device: torch.device, cpu_bf16: bool | None = None) -> AmpSettings:
+        """``cpu_bf16``: whether the CPU has bf16 units (None: ask :func:`cpu_has_bf16_units`)."""
+        if mode not in AMP_MODES:
+            raise ValueError(f"amp must be one of {', '.join(AMP_MODES)}, got {mode!r}")
+        if device.type != "cuda" and mode == "native":
+            mode = "bf16" if (cpu_has_bf16_units() if cpu_bf16 is None else cpu_bf16) else "off"
         if mode == "off" or (device.type != "cuda" and mode == "auto"):
             return AmpSettings(False, torch.float32, False)
         if device.type != "cuda":
             if mode == "fp16":
-                raise ValueError(f"amp=fp16 needs a CUDA device; use amp=bf16, amp=auto or amp=off on {device}")
+                raise ValueError(f"amp=fp16 needs a CUDA device; use amp=bf16, amp=native or amp=off on {device}")
             return AmpSettings(True, torch.bfloat16, False)
-        if mode == "auto":
+        if mode in ("auto", "native"):
             mode = "bf16" if torch.cuda.is_bf16_supported() else "fp16"
         return AmpSettings(True, torch.bfloat16 if mode == "bf16" else torch.float16, mode == "fp16")
 
@@ -162,8 +177,8 @@ class Trainer:
             is stored in the checkpoint, so a resumed run keeps it.
         max_steps: stop after this global step (tests, smoke runs); the LR schedule still
             spans ``epochs``.
-        amp: "auto", "off", "bf16" (GPU, or CPU autocast where the CPU has bf16 units) or
-            "fp16" (GPU, with a GradScaler).
+        amp: "auto", "native" (as auto on a GPU, bf16 on a CPU with bf16 units), "off",
+            "bf16" (GPU, or CPU autocast) or "fp16" (GPU, with a GradScaler); see AmpSettings.
         channels_last: NHWC model and inputs (faster convolutions on CPU and GPU alike).
         flush_denormal: on a CPU, treat subnormal floats as zero (process-wide,
             ``torch.set_flush_denormal``). x86 arithmetic on subnormals is 10-100x slower,

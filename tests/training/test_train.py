@@ -119,6 +119,11 @@ def test_cpu_precision_and_memory_format_options(tmp_path, shapes_root):
     assert bf16.enabled and bf16.dtype == torch.bfloat16 and not bf16.use_scaler
     with pytest.raises(ValueError, match="fp16 needs a CUDA device"):
         AmpSettings.resolve("fp16", torch.device("cpu"))
+    # native: bf16 only where the CPU has bf16 units (emulated bf16 would slow a step down)
+    assert AmpSettings.resolve("native", torch.device("cpu"), cpu_bf16=True) == bf16
+    assert AmpSettings.resolve("native", torch.device("cpu"), cpu_bf16=False).enabled is False
+    with pytest.raises(ValueError, match="amp must be one of auto, native"):
+        AmpSettings.resolve("bf61", torch.device("cpu"))
     losses = {}
     for channels_last in (True, False):
         trainer = make_trainer(tmp_path / f"run_{channels_last}", shapes_root, augment=False,
