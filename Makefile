@@ -45,7 +45,7 @@ demo: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.demo
 
 # The shipped detectors (assets/detector_{rgbd,rgb}_v1.pt, assets/detectors.json): the demo's loop on
-# 3000 images, then the release (conf/release_detector.yaml, docs/model_card.md; ~80 min on 2 cores).
+# 3000 images, then the release (conf/release_detector.yaml, docs/model_card.md; 45 min on 2 cores with bf16).
 detectors: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgbd
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgb

@@ -9,7 +9,10 @@ defaults:
   - _self_
 
 channels: rgbd           # rgbd (RGB + depth in mm) | rgb
-version: 1               # file name detector_<channels>_v<version>.pt
+version: 2               # file name detector_<channels>_v<version>.pt (v1: the paper's loss, fp32)
+# Not the demo's 30-minute budget: a build trains its planned epochs (within trainer.max_minutes)
+# however long generating its 3000 images took.
+budget_minutes: null
 out: runs/detector/${channels}
 data_root: runs/detector/data
 release_dir: assets      # where the files and detectors.json are written (the package's assets)
@@ -19,9 +22,10 @@ generation:
   train:
     n: 3000              # 750 simulated towels x 4 views; the demo's 1000 are its first 1000
 # The demo recipe (experiment=cpu_demo: ImageNet MobileNetV2, short side 256, table-height
-# depth) with 5 epochs of 3000 images: 3750 steps, ~27 min at 2 threads on this CPU.
+# depth; the hard background, amp=native) with 5 epochs of 3000 images: 3750 steps, ~13 min at
+# 2 threads on a 2-core AMD EPYC with bf16 units (v1, fp32 and the paper's loss: 27-29 min).
 train_overrides: [experiment=cpu_demo, "data.channels=${channels}", "model.in_channels=${input_channels.${channels}}",
-                  trainer.epochs=5, trainer.max_minutes=40]
+                  loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=5, trainer.max_minutes=40]
 input_channels: {rgb: 3, rgbd: 4}   # the network's input channels of each kind
 shift_suite:
   n: 60                  # the shipped detectors' shift sets (runs/detector/data/shift) hold 60 images each
