@@ -37,7 +37,7 @@ generation:
 # The demo fills its training minutes: up to 24 epochs, and cpu_demo's trainer.fit_to_budget ends
 # the LR schedule at the steps the budget holds at the measured pace (a fast machine used to stop
 # at 8 epochs with minutes to spare). amp=native: bf16 autocast where the CPU has bf16 units
-# (1.25x faster steps on a 2-core AMD EPYC), fp32 elsewhere. 24 Dec, on the same sets: 8 epochs
+# (1.27x faster steps on a 2-core AMD EPYC, benchmarks/bench_precision.py), fp32 elsewhere. 24 Dec, on the same sets: 8 epochs
 # fp32 (2000 steps, 8.2 min) 58.1; 8 epochs bf16 (2000 steps, 7.2 min) 57.8; 16 epochs bf16 (4047 steps, 14.2 min) 60.3.
 train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=24]
 # The whole demo's wall-clock budget: training gets what this invocation's generation left,

@@ -111,9 +111,9 @@ class AmpSettings:
     """Mixed precision: bf16 on GPUs that support it (no scaler needed), fp16 with a
     GradScaler on older GPUs. On CPU ``auto`` means off (fp32 is the safe default);
     ``native`` is ``auto`` on a GPU and bf16 autocast on a CPU with bf16 units
-    (:func:`cpu_has_bf16_units`), off on one without: the CPU demo model's step went from
-    262 to 210 ms on a 2-core AMD EPYC with AVX512-BF16, and 6 % faster on a Xeon, while
-    emulated bf16 would slow it down. ``bf16`` forces CPU autocast either way."""
+    (:func:`cpu_has_bf16_units`), off on one without: the CPU demo recipe's step went from
+    255 to 190 ms on a 2-core AMD EPYC with AVX512-BF16 (benchmarks/bench_precision.py) and
+    was 6 % faster on a Xeon, while emulated bf16 would slow it down. ``bf16`` forces CPU autocast either way."""
 
     enabled: bool
     dtype: torch.dtype
