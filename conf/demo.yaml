@@ -20,10 +20,13 @@ generation:
   common_overrides: [camera.short_side=256, preset=fast, crumple.settle.speed_threshold_m_s=0.12,
                      crumple.settle.max_time_s=6]
   # Sized to the 30-minute budget. simgen's default 4 views per simulated configuration make a
-  # sample ~0.9 s of CPU with these overrides (one view each: ~2.5 s), so the 1000 + 160
-  # images take ~10 min on 2 workers, the shift suite (5 x 40 + 60) ~5.5 min, and training ~14.5 min.
+  # sample ~0.5 s of CPU with these overrides on a 2-core AMD EPYC (one view each: ~1.5 s), so the
+  # 2000 + 160 images take ~10 min on 2 workers, training gets ~15 min, the shift suite ~2 min.
+  # More towels beat more steps: 24 Dec, 15 training minutes (~4070 steps) on the same test set,
+  # held-out F1@20 60.3 from 1000 images (250 towels), 63.0 from 2000 (500 towels; the first 1000
+  # are the same); 18 minutes on the 1000 scored 61.2.
   train:
-    n: 1000
+    n: 2000
     seed: 1
     overrides: [textures.split=train]
   test:
@@ -54,7 +57,8 @@ calibration_images: 100     # training images used to pick the detection thresho
 # lower thresholds to try: the calibration's choice sat at the floor.
 candidate_threshold: 0.001
 gallery_images: 16
-report_tags: [crumple_mode, visible_corners, clutter]   # simgen tags of the report's breakdown table
+report_tags: [crumple_mode, visible_corners, clutter, towel_scale, camera_aspect]   # simgen tags of the report's breakdown table
+# (towel_scale: the towel's width in the frame, small < 20 % <= medium < 40 % <= large)
 # (the ViCoS configuration class, tag `configuration`, has its own table in the paper's class order)
 
 # Held-out sets that each move one axis away from the training distribution (pipeline.shift_suite;

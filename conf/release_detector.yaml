@@ -20,7 +20,7 @@ report_command: "`python -m pipeline.release_detector channels=${channels}` (mak
 
 generation:
   train:
-    n: 3000              # 750 simulated towels x 4 views; the demo's 1000 are its first 1000
+    n: 3000              # 750 simulated towels x 4 views; the demo's 2000 are its first 2000
 # The demo recipe (experiment=cpu_demo: ImageNet MobileNetV2, short side 256, table-height
 # depth; the hard background, amp=native) with 5 epochs of 3000 images: 3750 steps, ~13 min at
 # 2 threads on a 2-core AMD EPYC with bf16 units (v1, fp32 and the paper's loss: 27-29 min).
