@@ -46,8 +46,10 @@ seeded_methods: [cedirnet, heatmap]
 # RGB). rgbd trains the others on RGB-D and leaves Faster R-CNN on RGB (the table says so).
 channels: rgb
 # The shared recipe (conf/train.yaml overrides): the CPU demo's (256 px random crops of
-# short-side frames, the paper's photometric augmentation + flips, Adam 5e-4, poly decay).
-train_overrides: [experiment=cpu_demo]
+# short-side frames, the paper's photometric augmentation + flips, Adam 5e-4, poly decay) and
+# its precision (amp=native: bf16 autocast where the CPU has bf16 units, fp32 elsewhere; every
+# method trains under it, Faster R-CNN's RoIAlign included: 2.1 -> 2.8 steps/s on 24 Dec's CPU).
+train_overrides: [experiment=cpu_demo, trainer.amp=native]
 budget_minutes: 5           # training time per run (trainer.max_minutes); 6 runs ~ 35 min in all
 # cpu_demo's trainer.fit_to_budget then ends a run's LR schedule inside its budget when the probe's plan
 # turns out too long for the run's real pace (simgen 2.5's CeDiRNet runs were cut 73 and 100 steps short).
