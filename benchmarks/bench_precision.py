@@ -3,8 +3,8 @@ against ``trainer.amp=native`` (bf16 autocast where the CPU has bf16 units, off 
 and, for reference, forced ``bf16``.
 
 Why: CPU bf16 autocast pays off only on CPUs that multiply bf16 natively (AVX512-BF16,
-AMX); elsewhere it is emulated and slower. ``native`` is what the demo and the shipped
-detectors' build use, so this prints what it buys on the machine at hand, and whether it
+AMX); elsewhere it is emulated and slower. ``native`` is what the demo, make compare and the
+shipped detectors' build use, so this prints what it buys on the machine at hand, and whether it
 resolved to bf16.
 
 Method: ``Trainer.fit`` of the CeDiRNet CPU demo recipe (MobileNetV2, 256x256 crops,
