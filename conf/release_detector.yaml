@@ -9,7 +9,7 @@ defaults:
   - _self_
 
 channels: rgbd           # rgbd (RGB + depth in mm) | rgb
-version: 2               # file name detector_<channels>_v<version>.pt (v1: the paper's loss, fp32)
+version: 3               # file name detector_<channels>_v<version>.pt (v1: the paper's loss, fp32)
 # Not the demo's 30-minute budget: a build trains its planned epochs (within trainer.max_minutes)
 # however long generating its 3000 images took.
 budget_minutes: null
@@ -22,10 +22,11 @@ generation:
   train:
     n: 3000              # 750 simulated towels x 4 views; the demo's 2000 are its first 2000
 # The demo recipe (experiment=cpu_demo: ImageNet MobileNetV2, short side 256, table-height
-# depth; the hard background, amp=native) with 5 epochs of 3000 images: 3750 steps, ~13 min at
-# 2 threads on a 2-core AMD EPYC with bf16 units (v1, fp32 and the paper's loss: 27-29 min).
+# depth; the hard background, amp=native) with 10 epochs of 3000 images: 7500 steps, ~26 min at
+# 2 threads on a 2-core AMD EPYC with bf16 units. 24 Dec, same data and test set: 5 epochs (v2,
+# 3750 steps, ~13 min) scored 61.1 (rgbd) / 60.4 (rgb), 10 epochs (v3) 63.8 / 63.1.
 train_overrides: [experiment=cpu_demo, "data.channels=${channels}", "model.in_channels=${input_channels.${channels}}",
-                  loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=5, trainer.max_minutes=40]
+                  loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=10, trainer.max_minutes=40]
 input_channels: {rgb: 3, rgbd: 4}   # the network's input channels of each kind
 shift_suite:
   n: 60                  # the shipped detectors' shift sets (runs/detector/data/shift) hold 60 images each
