@@ -134,3 +134,19 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
             train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
             assert planned_epochs(cfg, spec, train_root, train_cfg) == expected
             assert planned_epochs(cfg, spec, train_root, train_cfg) == expected  # stored: a resumed run plans the same
+
+
+def test_the_tables_name_the_command_with_its_overrides():
+    from hydra.core.hydra_config import HydraConfig
+
+    from pipeline.compare import invocation_command
+
+    assert invocation_command().startswith("make compare")   # run(cfg) outside the CLI
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="compare", overrides=["budget_minutes=15", "methods=[cedirnet,centernet]"],
+                      return_hydra_config=True)
+    HydraConfig.instance().set_config(cfg)
+    try:
+        assert invocation_command() == "python -m pipeline.compare budget_minutes=15 'methods=[cedirnet,centernet]'"
+    finally:
+        HydraConfig.instance().cfg = None
