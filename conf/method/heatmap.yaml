@@ -13,7 +13,6 @@ localizer: null
 loss:
   _target_: training.methods.HeatmapLoss
   positive_weight: 10.0
-  focal_gamma: 0.0         # the paper's BCE; > 0 focuses the loss on hard pixels (training/methods/keypoints.py)
   angle_weight: 1.0
   predict_angle: ${method.predict_angle}
 trainer:

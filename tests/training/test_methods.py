@@ -171,29 +171,6 @@ def test_focal_loss_is_small_for_the_target_and_large_for_its_opposite():
     assert focal_loss(good, target) < 0.1 * focal_loss(-good, target)
 
 
-def test_heatmap_focal_gamma_moves_the_loss_onto_the_hard_pixels():
-    from training.methods import HeatmapLoss
-
-    target = KeypointTargets(sigma=2.0)(torch.tensor([[16.0, 16.0]]), torch.zeros(1), (32, 32))["heatmap"][None]
-    good = torch.logit(target.clamp(1e-3, 1 - 1e-3))
-    hard_negative = good.clone()
-    hard_negative[..., 4, 28] = 3.0   # one confident false corner among easy background pixels
-
-    def loss(criterion: HeatmapLoss, logits: torch.Tensor) -> torch.Tensor:
-        return criterion({"heatmap": logits}, {"heatmap": target})[0]
-
-    plain, focal = HeatmapLoss(predict_angle=False), HeatmapLoss(predict_angle=False, focal_gamma=2.0)
-    weight = 1.0 + 10.0 * target   # gamma 0 is the positive-weighted BCE, unchanged
-    bce = torch.nn.functional.binary_cross_entropy_with_logits(hard_negative, target, reduction="none")
-    torch.testing.assert_close(loss(plain, hard_negative), (bce * weight).sum() / weight.sum())
-    # the same false corner is a small share of the plain loss and nearly all of the focal one
-    plain_share = 1 - loss(plain, good) / loss(plain, hard_negative)
-    focal_share = 1 - loss(focal, good) / loss(focal, hard_negative)
-    assert focal_share > 0.9 > 0.5 > plain_share > 0
-    with pytest.raises(ValueError, match="focal_gamma"):
-        HeatmapLoss(focal_gamma=-1.0)
-
-
 def test_corner_boxes_are_centred_and_padded():
     boxes = corner_boxes(torch.tensor([[0.0, 5.0]]), 12, shift=7)
     assert boxes.tolist() == [[1.0, 6.0, 13.0, 18.0]]

@@ -115,29 +115,19 @@ class HeatmapLoss(nn.Module):
 
     The positive weight stands in for the class balance the paper's authors tune by hand:
     corners cover well under 1 % of the pixels, and unweighted BCE first learns "no corner
-    anywhere". ``focal_gamma`` > 0 also scales each pixel's term by |target - p| ** gamma
-    (p = the sigmoid, no gradient through the factor), so pixels already right stop counting and
-    the rare hard negatives (a paper sheet's corner among a million easy table pixels) carry
-    the loss, as CenterNet's focal loss and CeDiRNet's hard background do; 0 is the paper's BCE."""
+    anywhere"."""
 
-    def __init__(self, positive_weight: float = 10.0, angle_weight: float = 1.0, predict_angle: bool = True,
-                 focal_gamma: float = 0.0) -> None:
+    def __init__(self, positive_weight: float = 10.0, angle_weight: float = 1.0, predict_angle: bool = True) -> None:
         super().__init__()
         self.positive_weight, self.angle_weight, self.predict_angle = float(positive_weight), float(angle_weight), \
             bool(predict_angle)
-        if focal_gamma < 0:
-            raise ValueError(f"loss.focal_gamma must be >= 0, got {focal_gamma}")
-        self.focal_gamma = float(focal_gamma)
 
     def forward(self, outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         target = targets["heatmap"]
-        logits = outputs["heatmap"]
         weight = 1.0 + self.positive_weight * target
-        per_pixel = F.binary_cross_entropy_with_logits(logits, target, reduction="none") * weight
-        if self.focal_gamma > 0:
-            per_pixel = per_pixel * (target - torch.sigmoid(logits.detach().float())).abs() ** self.focal_gamma
-        heatmap = per_pixel.sum() / weight.sum()
+        heatmap = (F.binary_cross_entropy_with_logits(outputs["heatmap"], target, reduction="none") * weight).sum() \
+            / weight.sum()
         parts = {"loss_heatmap": heatmap}
         total = heatmap
         if self.predict_angle and "angle" in outputs:
