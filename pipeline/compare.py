@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import json
 import math
-import shlex
 import statistics
 import time
 from collections.abc import Mapping, Sequence
@@ -49,6 +48,7 @@ from dataset_contract.io import atomic_write_bytes, atomic_write_json
 from dataset_contract.resources import config_dir, config_path
 
 RESULTS_JSON = "compare.json"
+COMPARE_COMMAND = "make compare (= python -m pipeline.compare; overrides as in conf/compare.yaml)"
 EVAL_CACHE = "compare_eval.json"
 PLAN_FILE = "compare_plan.json"
 PROBE_LONG_SEGMENTS = 2  # long probe segments; the shorter one counts (a probe record of another count is remeasured)
@@ -453,6 +453,7 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
 
 def run(cfg: DictConfig) -> dict[str, Any]:
     from pipeline.demo import generate_sets
+    from pipeline.stages import with_command_line_overrides
 
     start = time.monotonic()
     demo_cfg = check_inputs(cfg)
@@ -482,7 +483,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                "calibration_images": int(cfg.calibration_images), "budget_minutes": float(cfg.budget_minutes),
                "epochs": str(cfg.epochs), "channels": str(cfg.channels),
                "train_overrides": list(cfg.train_overrides), "timings_seconds": timings,
-               "command": invocation_command()}
+               "command": with_command_line_overrides(COMPARE_COMMAND)}
     paths = write_outputs(out, rows, summary, decision, context)
     print(method_table(summary).render("markdown"))
     print(run_table(rows).render("markdown"))
@@ -490,17 +491,6 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     print(f"[compare] tables: {', '.join(str(p) for p in paths.values())}; "
           f"{timings['total (this invocation)'] / 60:.1f} min this invocation")
     return {"rows": rows, "methods": summary, "verdict": decision, "paths": {k: str(v) for k, v in paths.items()}}
-
-
-def invocation_command() -> str:
-    """The command line that made the tables, so a table built with overrides (another budget,
-    fewer methods) does not read as the default ``make compare``'s."""
-    from hydra.core.hydra_config import HydraConfig
-
-    overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
-    if not overrides:
-        return "make compare (= python -m pipeline.compare; overrides as in conf/compare.yaml)"
-    return " ".join(["python -m pipeline.compare", *(shlex.quote(o) for o in overrides)])
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="compare")

@@ -40,7 +40,13 @@ from dataset_contract.cli import (
 )
 from dataset_contract.io import atomic_write_bytes
 from dataset_contract.resources import config_path
-from pipeline.stages import calibrate_threshold, detector_dataset_args, evaluate_split, generate
+from pipeline.stages import (
+    calibrate_threshold,
+    detector_dataset_args,
+    evaluate_split,
+    generate,
+    with_command_line_overrides,
+)
 
 DEMO_COMMAND = "`make demo` (= `python -m pipeline.demo`; Hydra overrides as in conf/demo.yaml)"
 
@@ -330,7 +336,7 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
         "model": state["model_config"].get("encoder"), "channels": detector.channels,
         "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,
-        "command": cfg.get("report_command") or DEMO_COMMAND,
+        "command": with_command_line_overrides(cfg.get("report_command") or DEMO_COMMAND),
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],

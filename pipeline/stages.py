@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -21,6 +22,17 @@ from dataset_contract.io import atomic_write_json
 from dataset_contract.resources import config_dir
 
 DONE_MARKER = ".demo_generation.json"
+
+
+def with_command_line_overrides(command: str) -> str:
+    """``command`` (how a report says it was made) followed by the Hydra overrides this process
+    was started with that ``command`` does not already name: a report made with another budget
+    or fewer methods must not read as the default run's. Outside a Hydra app: ``command``."""
+    from hydra.core.hydra_config import HydraConfig
+
+    overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
+    extra = [shlex.quote(o) for o in overrides if o not in command]
+    return f"{command}, with the overrides `{' '.join(extra)}`" if extra else command
 
 
 def generator_identity() -> dict[str, str]:

@@ -31,9 +31,10 @@ trainer:
   # Sized so the poly schedule runs to its end inside the budget (~0.43 s per batch of 4 with
   # 2 threads and channels_last: 8 epochs of 1000 images are 2000 steps, ~14.5 min; the demo itself
   # plans up to 24 epochs and lets fit_to_budget end them, conf/demo.yaml):
-  # a run cut off by max_minutes would stop with the learning rate still high. More steps buy
-  # little here: 9 epochs (2250 steps) scored F1@20 52.1, and 3x the images with 3750 steps
-  # 53.8 (the shipped RGB-D detector), so the demo keeps 8 to fit its 30-minute budget.
+  # a run cut off by max_minutes would stop with the learning rate still high. On 15 Dec's data
+  # with the paper's loss, 9 epochs (2250 steps) scored F1@20 52.1 and 3x the images with 3750
+  # steps 53.8 (the shipped RGB-D detector v1); with the hard background, twice the steps do pay
+  # (detector v2 -> v3 on 3000 images, 3750 -> 7500 steps: 61.1 -> 63.8, conf/release_detector.yaml).
   epochs: 8
   num_workers: 1
   max_minutes: 19

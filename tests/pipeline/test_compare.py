@@ -136,17 +136,22 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
             assert planned_epochs(cfg, spec, train_root, train_cfg) == expected  # stored: a resumed run plans the same
 
 
-def test_the_tables_name_the_command_with_its_overrides():
+def test_reports_name_the_command_line_overrides_they_were_made_with():
     from hydra.core.hydra_config import HydraConfig
 
-    from pipeline.compare import invocation_command
+    from pipeline.compare import COMPARE_COMMAND
+    from pipeline.stages import with_command_line_overrides
 
-    assert invocation_command().startswith("make compare")   # run(cfg) outside the CLI
+    assert with_command_line_overrides(COMPARE_COMMAND) == COMPARE_COMMAND   # run(cfg) outside the CLI
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="compare", overrides=["budget_minutes=15", "methods=[cedirnet,centernet]"],
                       return_hydra_config=True)
     HydraConfig.instance().set_config(cfg)
     try:
-        assert invocation_command() == "python -m pipeline.compare budget_minutes=15 'methods=[cedirnet,centernet]'"
+        assert with_command_line_overrides(COMPARE_COMMAND) == \
+            f"{COMPARE_COMMAND}, with the overrides `budget_minutes=15 'methods=[cedirnet,centernet]'`"
+        # an override the report's command already names (make detectors' channels=...) is not repeated
+        assert with_command_line_overrides("`python -m x budget_minutes=15`") == \
+            "`python -m x budget_minutes=15`, with the overrides `'methods=[cedirnet,centernet]'`"
     finally:
         HydraConfig.instance().cfg = None
