@@ -19,11 +19,17 @@ demo_overrides: []
 # conf/method names; detr and deformable_detr (transformers, the "detr" extra) are offered but not
 # in the default list: DETR-style training converges in hundreds of epochs, not in a 5 min budget.
 methods: [cedirnet, heatmap, centernet, faster_rcnn]
-# A method's own CPU-scale settings (conf/train.yaml overrides after the shared recipe), as the
-# demo trains it: CeDiRNet's hard background (training/losses.py; CenterNet's focal loss is its
-# counterpart). 22 Dec, 5-minute runs, seeds 0 and 1: F1@20 46.0 and 42.5 without, 50.3 and 46.5 with.
+# A method's own CPU-scale settings (conf/train.yaml overrides after the shared recipe):
+# - CeDiRNet's hard background, as the demo trains it (training/losses.py; CenterNet's focal loss is
+#   its counterpart). 22 Dec, 5-minute runs, seeds 0 and 1: F1@20 46.0 and 42.5 without, 50.3 and
+#   46.5 with.
+# - The keypoint heatmaps get CenterNet's focal loss (the paper's method, `method=heatmap` and
+#   make reproduce-table4 keep the weighted BCE). 24 Dec, 5 minutes, seed 0: F1@20 55.6 against
+#   46.7 with the BCE; CenterNet with the BCE instead of its focal loss fell from 58.6 to 45.8, so
+#   the loss, not the output stride, is most of the two methods' gap (docs/baselines.md).
 method_overrides:
   cedirnet: [loss.hard_background_gamma=2.0]
+  heatmap: [method.centre_on_pixel=true, loss.heatmap_loss=focal]
 # Every method's CPU-scale model: MobileNetV2 with the offline ImageNet weights.
 models:
   cedirnet: mobilenetv2

@@ -50,6 +50,8 @@ from dataset_contract.resources import config_dir, config_path
 RESULTS_JSON = "compare.json"
 COMPARE_COMMAND = "make compare (= python -m pipeline.compare; overrides as in conf/compare.yaml)"
 EVAL_CACHE = "compare_eval.json"
+#: A run's conf/train.yaml overrides, recorded when it first trains (run_dir/RUN_OVERRIDES).
+RUN_OVERRIDES = "compare_overrides.json"
 PLAN_FILE = "compare_plan.json"
 PROBE_LONG_SEGMENTS = 2  # long probe segments; the shorter one counts (a probe record of another count is remeasured)
 TAUS = ("20px", "10px", "5px")
@@ -184,6 +186,24 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path, train_cfg: 
     return epochs
 
 
+def check_run_is_this_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
+    """Refuse a run directory trained with other overrides (a changed ``method_overrides``,
+    recipe or budget), which a rerun would otherwise resume or skip as finished and score
+    as if it were this configuration's run. Runs older than the record are taken as they are."""
+    record = spec.run_dir / RUN_OVERRIDES
+    if not record.is_file():
+        return
+    try:
+        stored = json.loads(record.read_text())["overrides"]
+    except (json.JSONDecodeError, KeyError, TypeError) as err:
+        raise InputError(f"{record}: unreadable run record ({err}); remove {spec.run_dir} to retrain it") from None
+    wanted = train_overrides(cfg, spec, train_root)
+    if stored != wanted:
+        changed = [o for o in wanted if o not in stored] + [f"(was) {o}" for o in stored if o not in wanted]
+        raise InputError(f"{spec.run_dir} was trained with other overrides: {', '.join(changed) or 'their order'}; "
+                         f"remove that directory to retrain it this way, or pick another out=")
+
+
 def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     """Train (or resume, or skip when finished or out of budget) one run."""
     from hydra import compose
@@ -191,6 +211,9 @@ def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     from training.train import run as train_run
 
     spec.run_dir.mkdir(parents=True, exist_ok=True)
+    record = spec.run_dir / RUN_OVERRIDES
+    if not record.is_file():
+        atomic_write_json(record, {"overrides": train_overrides(cfg, spec, train_root)})
     train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
     epochs = planned_epochs(cfg, spec, train_root, train_cfg)
     print(f"[compare] train {spec.name}: {epochs} epochs within {cfg.budget_minutes} min", flush=True)
@@ -333,6 +356,13 @@ def method_table(summary: Sequence[Mapping[str, Any]]):
                  header=METHOD_HEADER, rows=cells)
 
 
+def _method_settings_line(own: Mapping[str, Sequence[str]]) -> list[str]:
+    """The methods' own settings, so a table never hides that a row was trained off its
+    method's defaults (the keypoint heatmaps' focal loss, CeDiRNet's hard background)."""
+    named = [f"{method}: `{' '.join(extra)}`" for method, extra in own.items() if extra]
+    return [f"Each method's own settings (`method_overrides`): {'; '.join(named)}.", ""] if named else []
+
+
 def write_outputs(out: Path, rows: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                   decision: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Path]:
     """compare.md, compare_runs.csv, compare_methods.csv and compare.json under ``out``."""
@@ -347,6 +377,7 @@ def write_outputs(out: Path, rows: Sequence[Mapping[str, Any]], summary: Sequenc
         f"picked on {context['calibration_images']} training images; one-to-one matching, per-image averaged.", "",
         decision["text"], "",
         methods.render("markdown"), runs.render("markdown"),
+        *_method_settings_line(context.get("method_overrides") or {}),
         f"Command: `{context['command']}`.", ""])
     paths = {"md": out / "compare.md", "runs_csv": out / "compare_runs.csv",
              "methods_csv": out / "compare_methods.csv", "json": out / RESULTS_JSON}
@@ -448,6 +479,8 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
             where = "train_overrides" + (f" or method_overrides.{method}" if own.get(method) else "")
             message = one_line(err) if isinstance(err, HydraException) else str(err)
             raise InputError(f"{where} (method={method}): {message}") from None
+    for spec in plan_runs(cfg):
+        check_run_is_this_one(cfg, spec, train_root)
     return demo_cfg
 
 
@@ -482,7 +515,10 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                "train_images": len(open_dataset(train_root)), "test_images": rows[0]["test_images"] if rows else 0,
                "calibration_images": int(cfg.calibration_images), "budget_minutes": float(cfg.budget_minutes),
                "epochs": str(cfg.epochs), "channels": str(cfg.channels),
-               "train_overrides": list(cfg.train_overrides), "timings_seconds": timings,
+               "train_overrides": list(cfg.train_overrides),
+               "method_overrides": {m: list(extra) for m, extra in (cfg.get("method_overrides") or {}).items()
+                                    if m in cfg.methods},
+               "timings_seconds": timings,
                "command": with_command_line_overrides(COMPARE_COMMAND)}
     paths = write_outputs(out, rows, summary, decision, context)
     print(method_table(summary).render("markdown"))

@@ -100,11 +100,27 @@ def check_checkpoint(key: str, path: Path) -> None:
         raise InputError(f"{key}={path}: {err.problem}") from None
 
 
+def check_heatmap_loss(cfg: Any) -> None:
+    """The focal loss counts a pixel as a corner only where its target is exactly 1, which
+    full-resolution Gaussians at sub-pixel centres never are: without centre_on_pixel it
+    would train on negatives alone and learn "no corner anywhere" without a word."""
+    loss, method = cfg.get("loss") or {}, cfg.get("method") or {}
+    if "heatmap_loss" in loss:
+        from training.methods.keypoints import HEATMAP_TERMS
+
+        if loss.heatmap_loss not in HEATMAP_TERMS:
+            raise InputError(f"loss.heatmap_loss must be one of {', '.join(HEATMAP_TERMS)}, got {loss.heatmap_loss!r}")
+    if loss.get("heatmap_loss") == "focal" and "centre_on_pixel" in method and not method.get("centre_on_pixel"):
+        raise InputError("loss.heatmap_loss=focal needs method.centre_on_pixel=true (the focal loss's positives are "
+                         "the pixels whose target is exactly 1)")
+
+
 def check_train_config(cfg: Any, data: bool = True) -> None:
     """Every check above; ``data=False`` skips the dataset folders (pipeline.demo checks its
     overrides before generating the data)."""
     check_trainer_settings(cfg.trainer)
     check_channels(cfg)
+    check_heatmap_loss(cfg)
     if data:
         check_data_roots(cfg)
     found = checkpoint_to_load(cfg)

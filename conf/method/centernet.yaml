@@ -11,6 +11,7 @@ method:
 localizer: null
 loss:
   _target_: training.methods.CenterNetLoss
+  heatmap_loss: focal     # or weighted_bce (the cloth-keypoints loss, positive_weight 10)
   offset_weight: 1.0
   angle_weight: 1.0
   predict_angle: ${method.predict_angle}

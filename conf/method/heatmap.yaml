@@ -9,9 +9,11 @@ method:
   sigma: 2.0               # Gaussian sigma in input pixels (256 px inputs; 4 at 512-768)
   angle_radius: 4.0        # the angle head is trained within this many pixels of a corner
   predict_angle: true
+  centre_on_pixel: false   # Gaussians centred on each corner's integer pixel (for loss.heatmap_loss=focal)
 localizer: null
 loss:
   _target_: training.methods.HeatmapLoss
+  heatmap_loss: weighted_bce  # or focal (CenterNet's; set method.centre_on_pixel=true)
   positive_weight: 10.0
   angle_weight: 1.0
   predict_angle: ${method.predict_angle}

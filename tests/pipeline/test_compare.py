@@ -14,6 +14,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from pipeline_helpers import CONF, run_or_skip_without_gl, single_thread  # noqa: F401
 
+from dataset_contract.cli import InputError
 from pipeline.compare import plan_runs, run, summarise, verdict
 
 pytestmark = [pytest.mark.usefixtures("single_thread")]
@@ -99,6 +100,8 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         markdown = (out / "compare.md").read_text()
         assert "**CeDiRNet-3DoF leads**" in markdown or "**CeDiRNet-3DoF does not lead**" in markdown
         assert markdown.count("| Faster R-CNN") == 2  # the method table and the run table
+        assert ("heatmap: `method.centre_on_pixel=true loss.heatmap_loss=focal`" in markdown
+                and "cedirnet: `loss.hard_background_gamma=2.0`" in markdown)  # rows trained off their defaults
         stored = json.loads((out / "compare.json").read_text())
         assert len(stored["runs"]) == 6 and stored["verdict"]["text"] == result["verdict"]["text"]
         for name in runs:  # the epoch plan came from the probe and is stored with the run
@@ -109,6 +112,12 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         again = run(cfg)  # everything done: no training, no scoring, same table
         assert [r["f1@20px"] for r in again["rows"]] == [r["f1@20px"] for r in result["rows"]]
         assert scored == {name: (out / "runs" / name / "compare_eval.json").stat().st_mtime_ns for name in runs}
+
+        # A changed method setting is not silently resumed or scored as the finished run it replaces.
+        cfg.method_overrides.heatmap = ["loss.positive_weight=3.0"]
+        with pytest.raises(InputError, match=r"heatmap_seed0 was trained with other overrides: "
+                                             r"loss.positive_weight=3.0, \(was\) method.centre_on_pixel=true"):
+            run(cfg)
 
 
 def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(tmp_path):

@@ -171,6 +171,32 @@ def test_focal_loss_is_small_for_the_target_and_large_for_its_opposite():
     assert focal_loss(good, target) < 0.1 * focal_loss(-good, target)
 
 
+@pytest.mark.parametrize("heatmap_loss", ["weighted_bce", "focal"])
+def test_keypoint_losses_prefer_the_true_heatmap_with_either_heatmap_term(heatmap_loss):
+    """Both heatmap terms work in both methods' losses, so the two methods' gap can be split
+    into the loss's share and the output stride's (docs/baselines.md)."""
+    from training.methods import CenterNetLoss, HeatmapLoss
+
+    corners, angles = torch.tensor([[10.3, 12.9], [30.0, 5.5]]), torch.tensor([1.0, 3.0])
+    full = HeatmapMethod(centre_on_pixel=True).target_builder()(corners, angles, (48, 40))
+    assert full["heatmap"].eq(1.0).sum() == 2 and full["heatmap"][0, 12, 10] == 1.0  # positives at the floor pixels
+    stride4 = CenterNetMethod().target_builder()(corners, angles, (48, 40))
+    for loss, targets in ((HeatmapLoss(heatmap_loss=heatmap_loss), full),
+                          (CenterNetLoss(heatmap_loss=heatmap_loss), stride4)):
+        batch = {k: v[None] for k, v in targets.items()}
+        good = torch.logit(batch["heatmap"].clamp(1e-4, 1 - 1e-4))
+        outputs = {"heatmap": good, "angle": batch["angle"], "offset": batch.get("offset", torch.zeros(1, 2, 1, 1))}
+        shifted = dict(outputs, heatmap=torch.roll(good, shifts=3, dims=-1))
+        assert loss(outputs, batch)[1]["loss_heatmap"] < loss(shifted, batch)[1]["loss_heatmap"]
+
+
+def test_an_unknown_heatmap_term_is_refused_by_its_config_key():
+    from training.methods import HeatmapLoss
+
+    with pytest.raises(ValueError, match="loss.heatmap_loss"):
+        HeatmapLoss(heatmap_loss="dice")
+
+
 def test_corner_boxes_are_centred_and_padded():
     boxes = corner_boxes(torch.tensor([[0.0, 5.0]]), 12, shift=7)
     assert boxes.tolist() == [[1.0, 6.0, 13.0, 18.0]]

@@ -48,6 +48,8 @@ def _refused(workdir, args, named):
     (["trainer.epochs=[1"], ["trainer.epochs=[1"]),                  # an override Hydra cannot parse
     (["data.channels=rgb"], ["data.channels=rgb", "model.in_channels=4"]),   # an RGB set for an RGB-D model
     (["data.channels=rgbdx"], ["data.channels", "rgbdx"]),
+    (["method=heatmap", "loss.heatmap_loss=focal"], ["loss.heatmap_loss=focal", "method.centre_on_pixel=true"]),
+    (["method=heatmap", "loss.heatmap_loss=dice"], ["loss.heatmap_loss", "dice"]),
 ])
 def test_bad_settings(workdir, args, named):
     _refused(workdir, [*args, f"synthetic_root={workdir / 'shapes'}"], named)

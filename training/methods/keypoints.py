@@ -109,25 +109,53 @@ def focal_loss(logits: torch.Tensor, target: torch.Tensor, alpha: float = 2.0, b
     return (positive_term.sum() + negative_term.sum()) / positive.sum().clamp(min=1.0)
 
 
+def weighted_bce(logits: torch.Tensor, target: torch.Tensor, positive_weight: float) -> torch.Tensor:
+    """Binary cross-entropy with per-pixel weight 1 + positive_weight * target, normalised by
+    the weights' sum."""
+    weight = 1.0 + positive_weight * target
+    return (F.binary_cross_entropy_with_logits(logits, target, reduction="none") * weight).sum() / weight.sum()
+
+
+#: Heatmap terms a keypoint loss can use (``heatmap_loss=``).
+HEATMAP_TERMS = ("weighted_bce", "focal")
+
+
+def _check_heatmap_term(name: str) -> str:
+    if name not in HEATMAP_TERMS:
+        raise ValueError(f"loss.heatmap_loss must be one of {HEATMAP_TERMS}, got {name!r}")
+    return name
+
+
+def heatmap_term(name: str, logits: torch.Tensor, target: torch.Tensor, positive_weight: float,
+                 alpha: float = 2.0, beta: float = 4.0) -> torch.Tensor:
+    """One of :data:`HEATMAP_TERMS` on (B, 1, h, w) logits, so either heatmap method can be
+    trained with the other's loss."""
+    if name == "focal":
+        return focal_loss(logits, target, alpha, beta)
+    return weighted_bce(logits, target, positive_weight)
+
+
 class HeatmapLoss(nn.Module):
-    """Binary cross-entropy on the heatmap logits with per-pixel weight 1 + positive_weight *
-    target (normalised to mean 1), plus ``angle_weight`` x masked L1 on the angle head.
+    """The heatmap term plus ``angle_weight`` x masked L1 on the angle head.
 
-    The positive weight stands in for the class balance the paper's authors tune by hand:
-    corners cover well under 1 % of the pixels, and unweighted BCE first learns "no corner
-    anywhere"."""
+    ``heatmap_loss="weighted_bce"`` (the cloth-keypoints method's binary cross-entropy, here
+    with per-pixel weight 1 + positive_weight * target; the authors' code trains it
+    unweighted). The positive weight
+    stands in for the class balance the paper's authors tune by hand: corners cover well
+    under 1 % of the pixels, and unweighted BCE first learns "no corner anywhere".
+    ``heatmap_loss="focal"``: CenterNet's penalty-reduced focal loss, which needs targets
+    that are exactly 1 at each corner's pixel (``HeatmapMethod(centre_on_pixel=True)``)."""
 
-    def __init__(self, positive_weight: float = 10.0, angle_weight: float = 1.0, predict_angle: bool = True) -> None:
+    def __init__(self, positive_weight: float = 10.0, angle_weight: float = 1.0, predict_angle: bool = True,
+                 heatmap_loss: str = "weighted_bce") -> None:
         super().__init__()
         self.positive_weight, self.angle_weight, self.predict_angle = float(positive_weight), float(angle_weight), \
             bool(predict_angle)
+        self.heatmap_loss = _check_heatmap_term(heatmap_loss)
 
     def forward(self, outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        target = targets["heatmap"]
-        weight = 1.0 + self.positive_weight * target
-        heatmap = (F.binary_cross_entropy_with_logits(outputs["heatmap"], target, reduction="none") * weight).sum() \
-            / weight.sum()
+        heatmap = heatmap_term(self.heatmap_loss, outputs["heatmap"], targets["heatmap"], self.positive_weight)
         parts = {"loss_heatmap": heatmap}
         total = heatmap
         if self.predict_angle and "angle" in outputs:
@@ -138,18 +166,25 @@ class HeatmapLoss(nn.Module):
 
 class CenterNetLoss(nn.Module):
     """Focal loss on the heatmap + ``offset_weight`` x L1 offset + ``angle_weight`` x L1
-    angle, the last two at the corner cells only (CenterNet: offset weight 1)."""
+    angle, the last two at the corner cells only (CenterNet: offset weight 1).
+    ``heatmap_loss="weighted_bce"`` swaps the focal term for the cloth-keypoints loss
+    (``positive_weight`` as in :class:`HeatmapLoss`), to tell the loss's share of the two
+    methods' gap from the output stride's."""
 
     def __init__(self, offset_weight: float = 1.0, angle_weight: float = 1.0, predict_angle: bool = True,
-                 alpha: float = 2.0, beta: float = 4.0) -> None:
+                 alpha: float = 2.0, beta: float = 4.0, heatmap_loss: str = "focal",
+                 positive_weight: float = 10.0) -> None:
         super().__init__()
         self.offset_weight, self.angle_weight, self.predict_angle = float(offset_weight), float(angle_weight), \
             bool(predict_angle)
         self.alpha, self.beta = float(alpha), float(beta)
+        self.heatmap_loss, self.positive_weight = _check_heatmap_term(heatmap_loss), float(positive_weight)
 
     def forward(self, outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        parts = {"loss_heatmap": focal_loss(outputs["heatmap"], targets["heatmap"], self.alpha, self.beta),
+        heatmap = heatmap_term(self.heatmap_loss, outputs["heatmap"], targets["heatmap"], self.positive_weight,
+                               self.alpha, self.beta)
+        parts = {"loss_heatmap": heatmap,
                  "loss_offset": masked_l1(outputs["offset"], targets["offset"], targets["center_mask"])}
         total = parts["loss_heatmap"] + self.offset_weight * parts["loss_offset"]
         if self.predict_angle and "angle" in outputs:
@@ -179,13 +214,18 @@ class HeatmapMethod(Method):
         predict_angle: read angles from the model's ``angle`` head.
         peak_options: :func:`training.localization.detect_peaks` options; default window
             11 and border 5 as CeDiRNet's, no blur (the heatmap is already smooth).
+        centre_on_pixel: centre each Gaussian on the corner's integer pixel (floor, as
+            CenterNet's cells), so the target is exactly 1 there (what
+            ``loss.heatmap_loss=focal`` counts as the positive); the decoded point is that
+            pixel, under 1 px from the corner along each axis.
     """
 
     name = "heatmap"
 
     def __init__(self, sigma: float = 2.0, angle_radius: float = 4.0, predict_angle: bool = True,
-                 peak_options: dict[str, Any] | None = None) -> None:
-        self.targets = KeypointTargets(stride=1, sigma=sigma, angle_radius=angle_radius)
+                 peak_options: dict[str, Any] | None = None, centre_on_pixel: bool = False) -> None:
+        self.targets = KeypointTargets(stride=1, sigma=sigma, angle_radius=angle_radius,
+                                       centre_on_cell=centre_on_pixel)
         self.predicts_angle = bool(predict_angle)
         self.peak_options = {"window": 11, "border": 5, "blur_sigma": 0.0, **(peak_options or {})}
 
