@@ -45,6 +45,26 @@ def test_plan_runs_two_seeds_for_the_seeded_methods(tmp_path):
         plan_runs(compose_compare([f"out={tmp_path}", "methods=[heatmap]"]))
 
 
+def test_a_run_folder_is_reused_only_for_the_overrides_it_was_trained_with(tmp_path):
+    from pipeline.compare import RUN_OVERRIDES, check_run_is_this_one, train_overrides
+
+    cfg = compose_compare([f"out={tmp_path}"])
+    spec = next(s for s in plan_runs(cfg) if s.name == "heatmap_seed0")
+    train_root = tmp_path / "train"
+    spec.run_dir.mkdir(parents=True)
+    check_run_is_this_one(cfg, spec, train_root)  # a run from before the record: taken as it is
+    record = spec.run_dir / RUN_OVERRIDES
+    record.write_text(json.dumps({"overrides": train_overrides(cfg, spec, train_root)}))
+    check_run_is_this_one(cfg, spec, train_root)
+    budget = compose_compare([f"out={tmp_path}", "budget_minutes=15"])
+    with pytest.raises(InputError, match=r"heatmap_seed0 was trained with other overrides: "
+                                         r"trainer.max_minutes=15.0, \(was\) trainer.max_minutes=5.0"):
+        check_run_is_this_one(budget, spec, train_root)
+    record.write_text("{not json")
+    with pytest.raises(InputError, match=f"{RUN_OVERRIDES}: unreadable run record"):
+        check_run_is_this_one(cfg, spec, train_root)
+
+
 def test_verdict_names_the_margin_and_the_seed_spread():
     def row(method, seed, f1):
         return {"method": method, "label": method, "seed": seed, "backbone": "b", "channels": "rgb", "steps": 10,
