@@ -31,7 +31,8 @@ def with_command_line_overrides(command: str) -> str:
     from hydra.core.hydra_config import HydraConfig
 
     overrides = list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else []
-    extra = [shlex.quote(o) for o in overrides if o not in command]
+    named = {word.strip("`'\"(),;") for word in command.split()}  # whole words: budget_minutes=1 is not =15
+    extra = [shlex.quote(o) for o in overrides if o not in named]
     return f"{command}, with the overrides `{' '.join(extra)}`" if extra else command
 
 

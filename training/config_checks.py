@@ -106,10 +106,12 @@ def check_heatmap_loss(cfg: Any) -> None:
     would train on negatives alone and learn "no corner anywhere" without a word."""
     loss, method = cfg.get("loss") or {}, cfg.get("method") or {}
     if "heatmap_loss" in loss:
-        from training.methods.keypoints import HEATMAP_TERMS
+        from training.methods.keypoints import check_heatmap_term
 
-        if loss.heatmap_loss not in HEATMAP_TERMS:
-            raise InputError(f"loss.heatmap_loss must be one of {', '.join(HEATMAP_TERMS)}, got {loss.heatmap_loss!r}")
+        try:
+            check_heatmap_term(loss.heatmap_loss)
+        except ValueError as err:
+            raise InputError(str(err)) from None
     if loss.get("heatmap_loss") == "focal" and "centre_on_pixel" in method and not method.get("centre_on_pixel"):
         raise InputError("loss.heatmap_loss=focal needs method.centre_on_pixel=true (the focal loss's positives are "
                          "the pixels whose target is exactly 1)")

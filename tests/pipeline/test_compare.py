@@ -182,5 +182,8 @@ def test_reports_name_the_command_line_overrides_they_were_made_with():
         # an override the report's command already names (make detectors' channels=...) is not repeated
         assert with_command_line_overrides("`python -m x budget_minutes=15`") == \
             "`python -m x budget_minutes=15`, with the overrides `'methods=[cedirnet,centernet]'`"
+        # ... only as a whole word: a command naming budget_minutes=150 does not name budget_minutes=15
+        assert with_command_line_overrides("`python -m x budget_minutes=150`") == \
+            "`python -m x budget_minutes=150`, with the overrides `budget_minutes=15 'methods=[cedirnet,centernet]'`"
     finally:
         HydraConfig.instance().cfg = None

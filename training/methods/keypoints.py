@@ -120,7 +120,8 @@ def weighted_bce(logits: torch.Tensor, target: torch.Tensor, positive_weight: fl
 HEATMAP_TERMS = ("weighted_bce", "focal")
 
 
-def _check_heatmap_term(name: str) -> str:
+def check_heatmap_term(name: str) -> str:
+    """``name`` if it is one of :data:`HEATMAP_TERMS`; ValueError naming ``loss.heatmap_loss`` otherwise."""
     if name not in HEATMAP_TERMS:
         raise ValueError(f"loss.heatmap_loss must be one of {HEATMAP_TERMS}, got {name!r}")
     return name
@@ -138,11 +139,10 @@ def heatmap_term(name: str, logits: torch.Tensor, target: torch.Tensor, positive
 class HeatmapLoss(nn.Module):
     """The heatmap term plus ``angle_weight`` x masked L1 on the angle head.
 
-    ``heatmap_loss="weighted_bce"`` (the cloth-keypoints method's binary cross-entropy, here
-    with per-pixel weight 1 + positive_weight * target; the authors' code trains it
-    unweighted). The positive weight
-    stands in for the class balance the paper's authors tune by hand: corners cover well
-    under 1 % of the pixels, and unweighted BCE first learns "no corner anywhere".
+    ``heatmap_loss="weighted_bce"``: the cloth-keypoints method's binary cross-entropy, here
+    with per-pixel weight 1 + positive_weight * target (the authors' code trains it
+    unweighted): corners cover well under 1 % of the pixels, and unweighted BCE first learns
+    "no corner anywhere".
     ``heatmap_loss="focal"``: CenterNet's penalty-reduced focal loss, which needs targets
     that are exactly 1 at each corner's pixel (``HeatmapMethod(centre_on_pixel=True)``)."""
 
@@ -151,7 +151,7 @@ class HeatmapLoss(nn.Module):
         super().__init__()
         self.positive_weight, self.angle_weight, self.predict_angle = float(positive_weight), float(angle_weight), \
             bool(predict_angle)
-        self.heatmap_loss = _check_heatmap_term(heatmap_loss)
+        self.heatmap_loss = check_heatmap_term(heatmap_loss)
 
     def forward(self, outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
@@ -178,7 +178,7 @@ class CenterNetLoss(nn.Module):
         self.offset_weight, self.angle_weight, self.predict_angle = float(offset_weight), float(angle_weight), \
             bool(predict_angle)
         self.alpha, self.beta = float(alpha), float(beta)
-        self.heatmap_loss, self.positive_weight = _check_heatmap_term(heatmap_loss), float(positive_weight)
+        self.heatmap_loss, self.positive_weight = check_heatmap_term(heatmap_loss), float(positive_weight)
 
     def forward(self, outputs: dict[str, torch.Tensor], targets: dict[str, torch.Tensor]
                 ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
