@@ -6,8 +6,9 @@ demo's own code, pipeline.demo.generate_sets), with the same recipe (conf/demo's
 ``experiment=cpu_demo``: augmentation, crops, optimiser), the same backbone (MobileNetV2,
 offline ImageNet weights), the same input channels and the same training-time budget
 each, through the shared trainer. Every run is then scored the same way: the detection
-threshold picked on training images (the demo's protocol, pipeline.stages.calibrate_threshold),
-the held-out test set evaluated by the shared evaluator at its native resolution.
+threshold picked on training images (the demo's protocol), with the peak window of the
+heatmap methods (``peak_windows``, pipeline.stages.calibrate_decoding), then the held-out
+test set evaluated by the shared evaluator at its native resolution.
 
 The methods in ``seeded_methods`` are trained once per seed in ``seeds`` (the others with
 the first seed), so the table shows the seed-to-seed spread next to the differences
@@ -221,12 +222,18 @@ def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     train_run(train_cfg)
 
 
+def peak_windows(cfg: DictConfig, method: str) -> list[int]:
+    """The peak windows ``method``'s calibration tries (conf/compare.yaml ``peak_windows``;
+    empty: its own)."""
+    return [int(w) for w in (cfg.get("peak_windows") or {}).get(method) or []]
+
+
 def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path) -> dict[str, Any]:
     """The run's row: training facts from its checkpoint, the threshold picked on training
     images and the held-out metrics (kept in run_dir/compare_eval.json while the
     checkpoint, the data and the scoring settings stay the same)."""
     from evaluation.evaluator import json_safe
-    from pipeline.stages import calibrate_threshold, detector_dataset_args, evaluate_split
+    from pipeline.stages import calibrate_decoding, detector_dataset_args, evaluate_split
     from training.checkpoint import load_checkpoint
     from training.data import TowelDataset
     from training.inference import GraspPointDetector
@@ -235,7 +242,8 @@ def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path)
     state = load_checkpoint(checkpoint)
     key = {"step": int(state["step"]), "elapsed_seconds": float(state.get("elapsed_seconds", 0.0)),
            "train_root": str(train_root), "test_root": str(test_root),
-           "calibration_images": int(cfg.calibration_images), "candidate_threshold": float(cfg.candidate_threshold)}
+           "calibration_images": int(cfg.calibration_images), "candidate_threshold": float(cfg.candidate_threshold),
+           "peak_windows": peak_windows(cfg, spec.method)}
     cache = spec.run_dir / EVAL_CACHE
     if cache.is_file():
         stored = json.loads(cache.read_text())
@@ -244,7 +252,9 @@ def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path)
     start = time.monotonic()
     detector = GraspPointDetector.from_checkpoint(checkpoint)
     candidate = float(cfg.candidate_threshold)
-    threshold, train_results = calibrate_threshold(detector, train_root, int(cfg.calibration_images), candidate)
+    calibration = calibrate_decoding(detector, train_root, int(cfg.calibration_images), candidate,
+                                     key["peak_windows"])
+    threshold, train_results = calibration.threshold, calibration.results
     test_set = TowelDataset(test_root, split="all", with_targets=False, **detector_dataset_args(detector))
     results, _ = evaluate_split(detector.model, detector.method, test_set, "cpu", threshold, None, candidate)
     model_config = state["model_config"]
@@ -256,6 +266,8 @@ def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path)
         "steps": int(state["step"]), "planned_steps": int(state.get("schedule_steps", state["total_steps"])),
         "epochs": int(state["epoch"]), "planned_epochs": int(state["config"]["trainer"]["epochs"]),
         "minutes": float(state.get("elapsed_seconds", 0.0)) / 60, "threshold": threshold,
+        "peak_window": calibration.peak_window,
+        "train_f1_by_peak_window": {str(w): f1 for w, f1 in calibration.f1_by_window.items()},
         "test_images": len(test_set), "calibration_images": int(train_results["meta"].get("num_images", 0) or 0),
         **{f"{name}@{tau}": metrics.get(f"{name}@{tau}") for tau in TAUS for name in ("precision", "recall", "f1")},
         "train_f1@20px": train_results["metrics"].get("f1@20px"),
@@ -328,7 +340,8 @@ def _finite(value: Any) -> float:
     return float(value) if value is not None and math.isfinite(float(value)) else float("-inf")
 
 
-RUN_HEADER = ["Method", "Backbone", "Input", "Seed", "Steps", "Epochs", "Minutes", "Threshold", "P [%]", "R [%]",
+RUN_HEADER = ["Method", "Backbone", "Input", "Seed", "Steps", "Epochs", "Minutes", "Threshold", "Peak window",
+              "P [%]", "R [%]",
               "F1@20 [%]", "F1@10 [%]", "F1@5 [%]", "Test images"]
 METHOD_HEADER = ["Method", "Backbone", "Input", "Seeds", "Steps (mean)", "Minutes (mean)", "P [%]", "R [%]",
                  "F1@20 [%]", "F1@20 spread", "F1@10 [%]", "F1@5 [%]", "Test images"]
@@ -339,9 +352,11 @@ def run_table(rows: Sequence[Mapping[str, Any]]):
 
     cells = [[r["label"], r["backbone"], r["channels"], str(r["seed"]), f"{r['steps']}/{r['planned_steps']}",
               f"{r['epochs']}/{r['planned_epochs']}", f"{r['minutes']:.1f}", f"{r['threshold']:.3f}",
+              "own" if r.get("peak_window") is None else str(r["peak_window"]),
               _pct(r["precision@20px"]), _pct(r["recall@20px"]), _pct(r["f1@20px"]), _pct(r["f1@10px"]),
               _pct(r["f1@5px"]), str(r["test_images"])] for r in rows]
-    return Table(caption="Every run (steps and epochs: trained / planned; threshold picked on training images)",
+    return Table(caption="Every run (steps and epochs: trained / planned; threshold and peak window picked on "
+                         "training images, own: the method's window)",
                  header=RUN_HEADER, rows=cells)
 
 
@@ -363,6 +378,12 @@ def _method_settings_line(own: Mapping[str, Sequence[str]]) -> list[str]:
     return [f"Each method's own settings (`method_overrides`): {'; '.join(named)}.", ""] if named else []
 
 
+def _peak_windows_line(windows: Mapping[str, Sequence[int]]) -> list[str]:
+    named = [f"{method} {', '.join(str(w) for w in tried)}" for method, tried in windows.items() if tried]
+    return [f"Peak windows tried on the calibration images (`peak_windows`, in each method's output pixels): "
+            f"{'; '.join(named)}.", ""] if named else []
+
+
 def write_outputs(out: Path, rows: Sequence[Mapping[str, Any]], summary: Sequence[Mapping[str, Any]],
                   decision: Mapping[str, Any], context: Mapping[str, Any]) -> dict[str, Path]:
     """compare.md, compare_runs.csv, compare_methods.csv and compare.json under ``out``."""
@@ -374,10 +395,12 @@ def write_outputs(out: Path, rows: Sequence[Mapping[str, Any]], summary: Sequenc
         f"Trained on {context['train_images']} simgen images ({context['train_root']}), "
         f"{context['budget_minutes']} min of training each; scored on {context['test_images']} held-out images "
         f"({context['test_root']}, textures never seen in training) at their native resolution, the threshold "
-        f"picked on {context['calibration_images']} training images; one-to-one matching, per-image averaged.", "",
+        f"(and the peak window) picked on {context['calibration_images']} training images; one-to-one matching, "
+        "per-image averaged.", "",
         decision["text"], "",
         methods.render("markdown"), runs.render("markdown"),
         *_method_settings_line(context.get("method_overrides") or {}),
+        *_peak_windows_line(context.get("peak_windows") or {}),
         f"Command: `{context['command']}`.", ""])
     paths = {"md": out / "compare.md", "runs_csv": out / "compare_runs.csv",
              "methods_csv": out / "compare_methods.csv", "json": out / RESULTS_JSON}
@@ -404,6 +427,28 @@ def _string_list(cfg: DictConfig, key: str) -> list[str]:
     if not OmegaConf.is_list(value) or not all(isinstance(v, str) for v in value):
         raise InputError(f"{key} must be a list of names, e.g. {key}=[cedirnet,heatmap], got {value!r}")
     return list(value)
+
+
+def check_peak_windows(cfg: DictConfig, known: Sequence[str]) -> None:
+    """``peak_windows`` maps methods that decode heatmap peaks to lists of odd windows >= 1."""
+    import inspect
+
+    from hydra.utils import get_class
+
+    windows = cfg.get("peak_windows") or {}
+    if not isinstance(windows, (dict, DictConfig)):
+        raise InputError(f"peak_windows must map a method to a list of odd peak windows, got {windows!r}")
+    for method, tried in windows.items():
+        if method not in known:
+            raise InputError(f"peak_windows.{method}: unknown method; available (conf/method): {', '.join(known)}")
+        if not OmegaConf.is_list(tried) or not all(isinstance(w, int) and not isinstance(w, bool) and w >= 1
+                                                   and w % 2 == 1 for w in tried):
+            raise InputError(f"peak_windows.{method} must be a list of odd integers >= 1, e.g. [3, 5, 7], "
+                             f"got {tried!r}")
+        target = OmegaConf.load(CONF_DIR / "method" / f"{method}.yaml").method._target_
+        if tried and "peak_options" not in inspect.signature(get_class(target)).parameters:
+            raise InputError(f"peak_windows.{method}: {target} does not decode heatmap peaks (no peak_options), "
+                             "so it has no peak window to calibrate")
 
 
 def check_inputs(cfg: DictConfig) -> DictConfig:
@@ -442,6 +487,7 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
         if not OmegaConf.is_list(extra) or not all(isinstance(item, str) for item in extra):
             raise InputError(f"method_overrides.{method} must be a list of overrides, e.g. "
                              f"[loss.hard_background_gamma=2.0], got {extra!r}")
+    check_peak_windows(cfg, known)
     plan_runs(cfg)  # seeded_methods within methods, a model for every method
     models = _names("model")
     for method in methods:
@@ -518,6 +564,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                "train_overrides": list(cfg.train_overrides),
                "method_overrides": {m: list(extra) for m, extra in (cfg.get("method_overrides") or {}).items()
                                     if m in cfg.methods},
+               "peak_windows": {m: peak_windows(cfg, m) for m in cfg.methods if peak_windows(cfg, m)},
                "timings_seconds": timings,
                "command": with_command_line_overrides(COMPARE_COMMAND)}
     paths = write_outputs(out, rows, summary, decision, context)

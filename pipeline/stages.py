@@ -14,7 +14,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -130,3 +130,42 @@ def calibrate_threshold(detector, train_root: Path, images: int,
     results, _ = evaluate_split(detector.model, detector.method, calibration, "cpu", threshold, None,
                                 candidate_threshold, predictions=predictions)
     return threshold, results
+
+
+
+class Calibration(NamedTuple):
+    """What :func:`calibrate_decoding` picked on the training images."""
+
+    threshold: float
+    results: dict[str, Any]          # the calibration images' results at the threshold
+    peak_window: int | None          # None: the method's own window
+    f1_by_window: dict[int, float]   # the best F1@20px each tried window reached
+
+
+def calibrate_decoding(detector, train_root: Path, images: int, candidate_threshold: float,
+                       peak_windows: Sequence[int] = ()) -> Calibration:
+    """The threshold, and the peak window, picked together on the first ``images``
+    training images: for each of ``peak_windows`` (the side of the local-maximum window in
+    the method's output pixels) the best threshold, and then the window whose best F1@20px is
+    highest (the first of equal ones). The detector keeps the chosen window.
+
+    Why the window is calibrated too: a corner whose heatmap blob has two local maxima
+    inside the 20 px match tolerance gives one hit and one false detection, and how far apart
+    such maxima sit depends on the method's output (CenterNet's published 3x3 cells are 12 px
+    at stride 4). No ``peak_windows``: the method's own window."""
+    if not peak_windows:
+        threshold, results = calibrate_threshold(detector, train_root, images, candidate_threshold)
+        return Calibration(threshold, results, None, {})
+    options = getattr(detector.method, "peak_options", None)
+    if options is None:
+        raise ValueError(f"{type(detector.method).__name__} does not decode heatmap peaks, so it has no peak "
+                         "window to calibrate")
+    tried: dict[int, tuple[float, dict[str, Any]]] = {}
+    for window in peak_windows:
+        options["window"] = int(window)
+        threshold, results = calibrate_threshold(detector, train_root, images, candidate_threshold)
+        tried[int(window)] = (threshold, results)
+    f1 = {window: float(results["metrics"].get("f1@20px") or 0.0) for window, (_, results) in tried.items()}
+    best = max(f1, key=lambda window: (f1[window], -list(f1).index(window)))
+    options["window"] = best
+    return Calibration(tried[best][0], tried[best][1], best, f1)

@@ -112,6 +112,16 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         assert {"Backbone", "Steps", "Minutes", "P [%]", "R [%]", "F1@20 [%]", "F1@10 [%]", "F1@5 [%]",
                 "Test images"} <= set(table[0])
         assert all(r["Test images"] == "2" and r["Steps"] == "3/" + r["Steps"].split("/")[1] for r in table)
+        # the heatmap methods' peak windows were picked on the calibration images from conf/compare.yaml's
+        # candidates; Faster R-CNN decodes boxes and keeps its own decoding
+        windows = {r["run"]: r["peak_window"] for r in result["rows"]}
+        assert windows["centernet_seed0"] in cfg.peak_windows.centernet
+        assert windows["heatmap_seed1"] in cfg.peak_windows.heatmap and windows["faster_rcnn_seed0"] is None
+        assert [r["Peak window"] for r in table][-1] == "own"
+        for row in result["rows"][:5]:  # the chosen window is the first of the best on the training images
+            tried = {int(w): f1 for w, f1 in row["train_f1_by_peak_window"].items()}
+            assert list(tried) == list(cfg.peak_windows[row["method"]])
+            assert row["peak_window"] == next(w for w, f1 in tried.items() if f1 == max(tried.values()))
         with open(out / "compare_methods.csv") as f:
             methods = list(csv.DictReader(f))
         assert [r["Method"] for r in methods] == ["CeDiRNet-3DoF", "Cloth keypoints (heatmaps)",
@@ -122,6 +132,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         assert markdown.count("| Faster R-CNN") == 2  # the method table and the run table
         assert ("heatmap: `method.centre_on_pixel=true loss.heatmap_loss=focal`" in markdown
                 and "cedirnet: `loss.hard_background_gamma=2.0`" in markdown)  # rows trained off their defaults
+        assert "(`peak_windows`, in each method's output pixels): cedirnet 11, 21, 31;" in markdown
         stored = json.loads((out / "compare.json").read_text())
         assert len(stored["runs"]) == 6 and stored["verdict"]["text"] == result["verdict"]["text"]
         for name in runs:  # the epoch plan came from the probe and is stored with the run

@@ -74,6 +74,10 @@ def test_shift_suite_without_a_demo_model(workdir):
     (['method_overrides.cedirnet=["loss.hard_background_gama=1.0"]'],
      ["method_overrides.cedirnet", "hard_background_gama"]),
     (["method_overrides={cedirnet: 3}"], ["method_overrides.cedirnet", "list"]),
+    (["peak_windows.centernet=[3,4]"], ["peak_windows.centernet", "odd"]),
+    (["peak_windows.heatmap=11"], ["peak_windows.heatmap", "list"]),
+    (["+peak_windows.faster_rcnn=[3]"], ["peak_windows.faster_rcnn", "FasterRCNNMethod", "peak"]),
+    (["+peak_windows.cedirnett=[3]"], ["peak_windows.cedirnett", "conf/method"]),
 ])
 def test_compare_refuses_bad_settings_before_generating_or_training(workdir, args, named):
     _refused(workdir, "pipeline.compare", "compare", [f"out={workdir / 'compare'}", *args], named)
