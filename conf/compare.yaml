@@ -27,9 +27,14 @@ methods: [cedirnet, heatmap, centernet, faster_rcnn]
 #   make reproduce-table4 keep the weighted BCE). 24 Dec, 5 minutes, seed 0: F1@20 55.6 against
 #   46.7 with the BCE; CenterNet with the BCE instead of its focal loss fell from 58.6 to 45.8, so
 #   the loss, not the output stride, is most of the two methods' gap (docs/baselines.md).
+# - And their output convolution at stride 4 with the logits upsampled (+model.upsample_logits=true,
+#   training/models/keypoint_net.py): on full-resolution features that 3x3 convolution sees less than
+#   one stride-4 cell, and in every such run it ended with 97-100 % negative weights, no score above
+#   its 0.1 prior. 24 Dec, 5 minutes, seeds 0 and 1: F1@20 59.0 and 57.1 against 57.2 and 57.5, F1@10
+#   50.4 and 50.4 against 45.0 and 47.9, F1@5 47.0 and 47.2 against 40.7 and 42.2.
 method_overrides:
   cedirnet: [loss.hard_background_gamma=2.0]
-  heatmap: [method.centre_on_pixel=true, loss.heatmap_loss=focal]
+  heatmap: [method.centre_on_pixel=true, loss.heatmap_loss=focal, +model.upsample_logits=true]
 # Every method's CPU-scale model: MobileNetV2 with the offline ImageNet weights.
 models:
   cedirnet: mobilenetv2

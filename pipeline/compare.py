@@ -117,6 +117,21 @@ def train_overrides(cfg: DictConfig, spec: RunSpec, train_root: Path, epochs: in
     return overrides
 
 
+def stored_probe(cfg: DictConfig, method: str, train_root: Path) -> dict[str, Any] | None:
+    """The method's probe record (out/probe/<method>.json) when it was measured the way this
+    configuration would measure it, else None: a changed recipe or ``method_overrides``
+    (another head, another loss) is another step time."""
+    record = Path(cfg.out) / "probe" / f"{method}.json"
+    if not record.is_file():
+        return None
+    stored = json.loads(record.read_text())
+    spec = RunSpec(method, int(cfg.seeds[0]), Path(cfg.out) / "probe" / method)
+    current = (stored.get("probe_steps") == max(2, int(cfg.probe_steps)) and stored.get("train_root") == str(train_root)
+               and stored.get("long_segments") == PROBE_LONG_SEGMENTS
+               and stored.get("overrides") == train_overrides(cfg, spec, train_root, epochs=1000))
+    return stored if current else None
+
+
 def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[str, float]:
     """Seconds per training step of a method through the shared trainer, measured once and
     stored in out/probe/<method>.json: a 1-step warm-up run, then resumed runs of probe_steps
@@ -127,24 +142,28 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     and 10 against 20 steps 0.18 s, planning half and 2.5 times the epochs the budget held.
     Other work on the machine only ever adds time, so the shorter of the two long segments
     counts: one long segment alone read 0.58 s for that 0.43 s step while a few seconds of
-    other CPU work ran, and planned CeDiRNet 1 epoch where 3 fit."""
+    other CPU work ran, and planned CeDiRNet 1 epoch where 3 fit. The record keeps the probe's
+    conf/train.yaml overrides: other ones (a changed recipe or ``method_overrides``) are
+    measured again, from an empty probe folder."""
+    import shutil
+
     from hydra import compose
 
     from training.checkpoint import load_checkpoint
     from training.train import run as train_run
 
-    record = Path(cfg.out) / "probe" / f"{method}.json"
+    stored = stored_probe(cfg, method, train_root)
+    if stored is not None:
+        return stored
     steps = max(2, int(cfg.probe_steps))
-    if record.is_file():
-        stored = json.loads(record.read_text())
-        if (stored.get("probe_steps") == steps and stored.get("train_root") == str(train_root)
-                and stored.get("long_segments") == PROBE_LONG_SEGMENTS):
-            return stored
     run_dir = Path(cfg.out) / "probe" / method
     spec = RunSpec(method, int(cfg.seeds[0]), run_dir)
+    probed = train_overrides(cfg, spec, train_root, epochs=1000)
+    if run_dir.exists():  # a checkpoint of other settings would be resumed
+        shutil.rmtree(run_dir)
     elapsed = [0.0]
     for max_steps in (1, 1 + steps, 1 + 5 * steps, 1 + 9 * steps):
-        overrides = [*train_overrides(cfg, spec, train_root, epochs=1000), f"trainer.max_steps={max_steps}",
+        overrides = [*probed, f"trainer.max_steps={max_steps}",
                      "trainer.max_minutes=null", "trainer.tensorboard=false", "trainer.checkpoint_every_steps=0",
                      "trainer.progress=false"]
         train_run(compose(config_name="train", overrides=overrides))
@@ -156,8 +175,8 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     if not step > 0:  # noise on a loaded machine: fall back to the long segment's average
         step = long / (4 * steps)
     measured = {"step_seconds": step, "steps_per_epoch": int(state["total_steps"]) // 1000, "probe_steps": steps,
-                "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root)}
-    atomic_write_json(record, measured)
+                "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "overrides": probed}
+    atomic_write_json(Path(cfg.out) / "probe" / f"{method}.json", measured)
     return measured
 
 

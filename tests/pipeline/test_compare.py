@@ -130,7 +130,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         markdown = (out / "compare.md").read_text()
         assert "**CeDiRNet-3DoF leads**" in markdown or "**CeDiRNet-3DoF does not lead**" in markdown
         assert markdown.count("| Faster R-CNN") == 2  # the method table and the run table
-        assert ("heatmap: `method.centre_on_pixel=true loss.heatmap_loss=focal`" in markdown
+        assert ("heatmap: `method.centre_on_pixel=true loss.heatmap_loss=focal +model.upsample_logits=true`" in markdown
                 and "cedirnet: `loss.hard_background_gamma=2.0`" in markdown)  # rows trained off their defaults
         assert "(`peak_windows`, in each method's output pixels): cedirnet 11, 21, 31;" in markdown
         stored = json.loads((out / "compare.json").read_text())
@@ -155,25 +155,30 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
     """A probe that fits 1.5 epochs into the budget: with cpu_demo's fit_to_budget the plan is
     2 epochs (the trainer ends the schedule where the budget ends, so the whole budget is
     used), without it 1 (a plan that does not fit would be cut with its LR still high)."""
-    from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs, train_overrides
+    from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs, stored_probe, train_overrides
 
     train_root = tmp_path / "train"
     for fit_to_budget, expected in ((True, 2), (False, 1)):
         out = tmp_path / f"fit_{fit_to_budget}"
         (out / "probe").mkdir(parents=True)
         step = 0.9 * 60 * 5.0 / (1.5 * 250)
-        (out / "probe" / "cedirnet.json").write_text(json.dumps(
-            {"step_seconds": step, "steps_per_epoch": 250, "probe_steps": 10,
-             "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root)}))
         with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
             cfg = compose(config_name="compare", overrides=[
                 f"out={out}", "budget_minutes=5", "budget_fill=0.9", "probe_steps=10",
                 f'train_overrides=["experiment=cpu_demo","trainer.fit_to_budget={str(fit_to_budget).lower()}"]'])
+            probed = train_overrides(cfg, RunSpec("cedirnet", 0, out / "probe" / "cedirnet"), train_root, epochs=1000)
+            (out / "probe" / "cedirnet.json").write_text(json.dumps(
+                {"step_seconds": step, "steps_per_epoch": 250, "probe_steps": 10,
+                 "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "overrides": probed}))
+            assert stored_probe(cfg, "cedirnet", train_root)["step_seconds"] == step
             spec = RunSpec("cedirnet", 0, out / "cedirnet_seed0")
             spec.run_dir.mkdir()
             train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
             assert planned_epochs(cfg, spec, train_root, train_cfg) == expected
             assert planned_epochs(cfg, spec, train_root, train_cfg) == expected  # stored: a resumed run plans the same
+            # the probe of other method settings (another head or loss: another step time) is measured again
+            cfg.method_overrides.cedirnet = ["loss.hard_background_gamma=0.0"]
+            assert stored_probe(cfg, "cedirnet", train_root) is None
 
 
 def test_reports_name_the_command_line_overrides_they_were_made_with():

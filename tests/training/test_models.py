@@ -167,3 +167,23 @@ def test_frozen_encoder_norm_keeps_pretrained_statistics_while_training(freeze):
     assert torch.equal(norm.running_mean, before) == freeze
     assert norm.training is not freeze and model.decoder.training
     assert norm.weight.grad is not None  # scale and shift still learn
+
+
+@pytest.mark.parametrize("upsample_logits", [False, True])
+def test_keypoint_heads_reach_full_resolution_either_way_round(upsample_logits):
+    from torch import nn
+
+    from training.models import build_keypoint_net
+    from training.models.keypoint_net import HEATMAP_PRIOR_LOGIT
+
+    model = build_keypoint_net("test_convnext", 3, False, upsample=True, pyramid_channels=32, segmentation_channels=32,
+                               upsample_logits=upsample_logits)
+    outputs = model(torch.rand(2, 3, 70, 90))
+    assert {k: tuple(v.shape) for k, v in outputs.items()} == {"heatmap": (2, 1, 70, 90), "angle": (2, 2, 70, 90)}
+    head = model.heads["heatmap"]
+    kinds = [type(m) for m in head]
+    # upsampled logits: the output convolution runs at stride 4, before the upsampling
+    assert kinds.index(nn.Upsample) > kinds.index(nn.Conv2d) if upsample_logits else kinds[-1] is nn.Conv2d
+    assert float(head.output_conv.bias) == pytest.approx(HEATMAP_PRIOR_LOGIT)
+    outputs["heatmap"].sum().backward()
+    assert head.output_conv.weight.grad is not None and float(head.output_conv.weight.grad.abs().sum()) > 0

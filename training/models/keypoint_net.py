@@ -42,14 +42,30 @@ HEATMAP_PRIOR_LOGIT = -math.log((1 - 0.1) / 0.1)
 
 
 class KeypointHead(nn.Sequential):
-    """Conv3x3 -> GroupNorm -> ReLU [-> bilinear x4] -> Conv3x3 to ``out_channels``."""
+    """Conv3x3 -> GroupNorm -> ReLU [-> bilinear x4] -> Conv3x3 to ``out_channels``, or with
+    ``upsample_logits`` the output convolution at stride 4 and its outputs upsampled.
 
-    def __init__(self, in_channels: int, hidden_channels: int, out_channels: int, upsample: bool) -> None:
+    Why the second order: a 3x3 convolution on bilinearly upsampled features sees less than
+    one stride-4 cell, so it acts on each cell's features alone; at stride 4 it sees its
+    neighbours (as CenterNet's head does) and the upsampling still gives full resolution."""
+
+    def __init__(self, in_channels: int, hidden_channels: int, out_channels: int, upsample: bool,
+                 upsample_logits: bool = False) -> None:
         layers: list[nn.Module] = [ConvNormReLU(in_channels, hidden_channels)]
-        if upsample:
-            layers.append(nn.Upsample(scale_factor=DECODER_STRIDE, mode="bilinear", align_corners=False))
-        layers.append(nn.Conv2d(hidden_channels, out_channels, 3, padding=1))
+        output = nn.Conv2d(hidden_channels, out_channels, 3, padding=1)
+        upsampling = nn.Upsample(scale_factor=DECODER_STRIDE, mode="bilinear", align_corners=False)
+        if upsample and upsample_logits:
+            layers += [output, upsampling]
+        elif upsample:
+            layers += [upsampling, output]
+        else:
+            layers.append(output)
         super().__init__(*layers)
+
+    @property
+    def output_conv(self) -> nn.Conv2d:
+        """The convolution that produces the head's outputs (its bias holds the prior)."""
+        return next(m for m in reversed(self) if isinstance(m, nn.Conv2d))
 
 
 # ----------------------------------------------------------------------------- model
@@ -63,7 +79,7 @@ class KeypointNet(nn.Module):
 
     def __init__(self, encoder: nn.Module, feature_positions: list[int], encoder_channels: list[int],
                  in_channels: int, heads: dict[str, int], upsample: bool, pyramid_channels: int,
-                 segmentation_channels: int, dropout: float) -> None:
+                 segmentation_channels: int, dropout: float, upsample_logits: bool = False) -> None:
         super().__init__()
         self.encoder = encoder
         self.feature_positions = list(feature_positions)
@@ -71,7 +87,8 @@ class KeypointNet(nn.Module):
         self.output_stride = 1 if upsample else DECODER_STRIDE
         self.decoder = FPNDecoder(encoder_channels, [4, 8, 16, 32], pyramid_channels, segmentation_channels, dropout)
         hidden = max(segmentation_channels // 2, 1)
-        self.heads = nn.ModuleDict({name: KeypointHead(segmentation_channels, hidden, channels, upsample)
+        self.heads = nn.ModuleDict({name: KeypointHead(segmentation_channels, hidden, channels, upsample,
+                                                       upsample_logits)
                                     for name, channels in heads.items()})
         mean = list(IMAGENET_MEAN) + [DEPTH_MEAN] * max(in_channels - 3, 0)
         std = list(IMAGENET_STD) + [DEPTH_STD] * max(in_channels - 3, 0)
@@ -83,7 +100,7 @@ class KeypointNet(nn.Module):
                 if module.bias is not None:
                     nn.init.zeros_(module.bias)
         if "heatmap" in self.heads:
-            nn.init.constant_(self.heads["heatmap"][-1].bias, HEATMAP_PRIOR_LOGIT)
+            nn.init.constant_(self.heads["heatmap"].output_conv.bias, HEATMAP_PRIOR_LOGIT)
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         """(B, in_channels, H, W) in [0, 1] -> {name: (B, C, ceil(H / s), ceil(W / s))}."""
@@ -106,7 +123,7 @@ class KeypointNet(nn.Module):
 
 def _create_keypoint_net(encoder: str, in_channels: int, pretrained: bool | str, heads: dict[str, int],
                          upsample: bool, pyramid_channels: int, segmentation_channels: int,
-                         dropout: float) -> KeypointNet:
+                         dropout: float, upsample_logits: bool = False) -> KeypointNet:
     if not heads or any(not isinstance(c, int) or c < 1 for c in heads.values()):
         raise ModelConfigError(f"model.heads must map head names to positive channel counts, got {heads!r}")
     if "heatmap" not in heads or heads["heatmap"] != 1:
@@ -115,12 +132,13 @@ def _create_keypoint_net(encoder: str, in_channels: int, pretrained: bool | str,
         raise ModelConfigError(f"model.dropout must be in [0, 1), got {dropout!r}")
     backbone, positions, channels = create_encoder(encoder, in_channels, pretrained)
     return KeypointNet(backbone, positions, channels, in_channels, dict(heads), bool(upsample), int(pyramid_channels),
-                       int(segmentation_channels), float(dropout))
+                       int(segmentation_channels), float(dropout), bool(upsample_logits))
 
 
 def build_keypoint_net(encoder: str = "convnext_base", in_channels: int = 3, pretrained: bool | str = False,
                        heads: dict[str, int] | None = None, upsample: bool = True, pyramid_channels: int = 256,
-                       segmentation_channels: int = 128, dropout: float = 0.0) -> KeypointNet:
+                       segmentation_channels: int = 128, dropout: float = 0.0,
+                       upsample_logits: bool = False) -> KeypointNet:
     """Build KeypointNet; the ``_target_`` of conf/model/heatmap_*.yaml and centernet_*.yaml.
 
     Args:
@@ -130,10 +148,12 @@ def build_keypoint_net(encoder: str = "convnext_base", in_channels: int = 3, pre
         heads: {name: channels}; default {"heatmap": 1, "angle": 2} (angle = sin, cos).
         upsample: True: heads at full resolution (cloth keypoints); False: stride 4 (CenterNet).
         pyramid_channels, segmentation_channels, dropout: FPN decoder widths and dropout.
+        upsample_logits: with ``upsample``, run the heads' output convolutions at stride 4
+            and upsample their outputs (:class:`KeypointHead`), instead of the reverse.
     """
     heads = {"heatmap": 1, "angle": 2} if heads is None else {str(k): v for k, v in dict(heads).items()}
     return _create_keypoint_net(encoder, in_channels, pretrained, heads, upsample, pyramid_channels,
-                                segmentation_channels, dropout)
+                                segmentation_channels, dropout, upsample_logits)
 
 
 # ----------------------------------------------------------------------------- variants (plain data)
