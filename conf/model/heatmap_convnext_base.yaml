@@ -5,7 +5,7 @@ encoder: convnext_base
 in_channels: 3
 pretrained: true
 heads: {heatmap: 1, angle: 2}
-upsample: true
+upsample: true   # +model.upsample_logits=true: the output convolution at stride 4, its logits upsampled (make compare)
 pyramid_channels: 256
 segmentation_channels: 128
 dropout: 0.0

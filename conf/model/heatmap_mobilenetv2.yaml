@@ -4,7 +4,7 @@ encoder: mobilenetv2_100
 in_channels: 4
 pretrained: offline
 heads: {heatmap: 1, angle: 2}
-upsample: true
+upsample: true   # +model.upsample_logits=true: the output convolution at stride 4, its logits upsampled (make compare)
 pyramid_channels: 128
 segmentation_channels: 64
 dropout: 0.0
