@@ -84,8 +84,9 @@ calibration_images: 100
 # threshold picked with it; pipeline.stages.calibrate_decoding). A corner whose blob has two local
 # maxima inside the 20 px tolerance scores a hit and a false detection, and CenterNet's published 3x3
 # cells are 12 px. 24 Dec, the 5-minute seed-0 runs, training-image F1@20 by window: CenterNet 62.7
-# (3), 64.0 (5), 64.7 (7), 64.8 (9), 64.3 (11); the keypoint heatmaps 56.5 (11), 58.2 (21), 59.4 (31),
-# 58.9 (41); CeDiRNet's LocNet peaks are single already (58.0 at 11, 21 and 31). [] or a missing
+# (3), 64.0 (5), 64.7 (7), 64.8 (9), 64.3 (11); the keypoint heatmaps (full-resolution output
+# convolution) 56.5 (11), 58.2 (21), 59.4 (31), 58.9 (41); CeDiRNet's LocNet peaks are single already
+# (58.0 at 11, 21 and 31). [] or a missing
 # method: the method's own window. Faster R-CNN and the DETRs decode boxes, not peaks.
 peak_windows:
   cedirnet: [11, 21, 31]

@@ -28,11 +28,6 @@ pixels whose directions converge and whose predicted distance is small, in a bac
 ~65,000 pixels; spread evenly, its share of L_phi is a fraction of a percent however wrong
 it is, which is where the CPU-scale detectors' false detections come from (README, "Where
 the errors are"). The background keeps its half, so the corner boxes are not starved.
-
-Hard foreground (``hard_foreground_gamma`` > 0): the same for the boxes' half (the pixels
-of the 30x30 corner boxes outside their holes), across and within boxes. Why: most corners
-the CPU-scale detector misses have no sink at all in its field (LocNet reads under 0.2
-there), and the paper's loss gives each box the same share however wrong its field is.
 """
 
 from __future__ import annotations
@@ -45,8 +40,7 @@ class CeDiRNetLoss(nn.Module):
     """Direction + orientation L1 losses, optionally balanced by learned uncertainties."""
 
     def __init__(self, uncertainty_weighting: bool = True, predict_angle: bool = True,
-                 hard_background_gamma: float = 0.0, hard_background_cap: float = 20.0,
-                 hard_foreground_gamma: float = 0.0) -> None:
+                 hard_background_gamma: float = 0.0, hard_background_cap: float = 20.0) -> None:
         super().__init__()
         self.uncertainty_weighting = bool(uncertainty_weighting)
         self.predict_angle = bool(predict_angle)
@@ -54,11 +48,8 @@ class CeDiRNetLoss(nn.Module):
             raise ValueError(f"loss.hard_background_gamma must be >= 0, got {hard_background_gamma}")
         if not hard_background_cap >= 1:
             raise ValueError(f"loss.hard_background_cap must be >= 1, got {hard_background_cap}")
-        if not hard_foreground_gamma >= 0:
-            raise ValueError(f"loss.hard_foreground_gamma must be >= 0, got {hard_foreground_gamma}")
         self.hard_background_gamma = float(hard_background_gamma)
         self.hard_background_cap = float(hard_background_cap)
-        self.hard_foreground_gamma = float(hard_foreground_gamma)
         if self.uncertainty_weighting and self.predict_angle:
             self.log_sigma_direction = nn.Parameter(torch.zeros(()))
             self.log_sigma_orientation = nn.Parameter(torch.zeros(()))
@@ -80,8 +71,7 @@ class CeDiRNetLoss(nn.Module):
             (total, parts) with parts "direction", "orientation", "sigma_direction",
             "sigma_orientation", "total" (scalars, detached).
         """
-        focused = self.hard_background_gamma > 0 or self.hard_foreground_gamma > 0
-        needed = ("direction", "direction_weight") + (("orientation_mask",) if focused else ())
+        needed = ("direction", "direction_weight") + (("orientation_mask",) if self.hard_background_gamma > 0 else ())
         for key in needed:
             if key not in targets:
                 raise KeyError(f"CeDiRNetLoss needs targets[{key!r}]; got keys {sorted(targets)}")
@@ -93,13 +83,9 @@ class CeDiRNetLoss(nn.Module):
                              f"{tuple(targets['direction'].shape)} differ in shape")
         weight = targets["direction_weight"].to(prediction.dtype)
         error = (prediction - targets["direction"]).abs()
-        if focused:  # each region keeps its half of the weight; only its spread changes
-            pixel_error = error.detach().mean(dim=1, keepdim=True)
-            boxes = targets["orientation_mask"].to(prediction.dtype) > 0
-            if self.hard_background_gamma > 0:
-                weight = self._focus(weight, pixel_error, ~boxes & (weight > 0), self.hard_background_gamma)
-            if self.hard_foreground_gamma > 0:
-                weight = self._focus(weight, pixel_error, boxes & (weight > 0), self.hard_foreground_gamma)
+        if self.hard_background_gamma > 0:  # the boxes (orientation_mask) keep the paper's weights
+            weight = self._focus_background(weight, error.detach().mean(dim=1, keepdim=True),
+                                            targets["orientation_mask"].to(prediction.dtype))
         direction_loss = (error * weight).sum(dim=(1, 2, 3)).mean()
 
         zero = direction_loss.new_zeros(())
@@ -134,14 +120,13 @@ class CeDiRNetLoss(nn.Module):
         }
         return total, parts
 
-    def _focus(self, weight: torch.Tensor, error: torch.Tensor, region: torch.Tensor, gamma: float) -> torch.Tensor:
-        """(B, 1, H, W) weights with each image's share in ``region`` moved onto its hard pixels,
-        in proportion to (error / the region's mean error) ** gamma, capped at
-        ``hard_background_cap`` x the mean."""
-        count = region.sum(dim=(1, 2, 3), keepdim=True).clamp_min(1)
-        share = (weight * region).sum(dim=(1, 2, 3), keepdim=True)
-        mean_error = (error * region).sum(dim=(1, 2, 3), keepdim=True) / count
+    def _focus_background(self, weight: torch.Tensor, error: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
+        """(B, 1, H, W) weights with each image's background share moved onto its hard pixels."""
+        background = (boxes == 0) & (weight > 0)
+        count = background.sum(dim=(1, 2, 3), keepdim=True).clamp_min(1)
+        share = (weight * background).sum(dim=(1, 2, 3), keepdim=True)
+        mean_error = (error * background).sum(dim=(1, 2, 3), keepdim=True) / count
         relative = (error / mean_error.clamp_min(1e-6)).clamp(1e-3, self.hard_background_cap)
-        focus = relative.pow(gamma) * region
+        focus = relative.pow(self.hard_background_gamma) * background
         focus = focus / focus.sum(dim=(1, 2, 3), keepdim=True).clamp_min(1e-12)
-        return torch.where(region, share * focus, weight)
+        return torch.where(background, share * focus, weight)

@@ -112,8 +112,8 @@ def test_hard_background_moves_the_background_share_onto_wrong_pixels():
     # evenly spread, the 60-pixel sink is ~2 % of the background; focused, it carries most of it
     assert float(focused_parts["direction"]) > 5 * float(even_parts["direction"])
     error = (outputs["direction"] - targets["direction"]).abs().detach().mean(dim=1, keepdim=True)
+    weight = focused._focus_background(targets["direction_weight"], error, targets["orientation_mask"])
     background = (targets["orientation_mask"] == 0) & (targets["direction_weight"] > 0)
-    weight = focused._focus(targets["direction_weight"], error, background, 1.0)
     for image in range(2):  # each image's background keeps its share; the boxes keep theirs
         share = (targets["direction_weight"][image] * background[image]).sum()
         assert float((weight[image] * background[image]).sum()) == pytest.approx(float(share), rel=1e-5)
@@ -121,30 +121,6 @@ def test_hard_background_moves_the_background_share_onto_wrong_pixels():
         assert torch.equal(weight[image][inside], targets["direction_weight"][image][inside])
     sink = weight[0, 0, 40:46, 50:60].sum() / (weight[0] * background[0]).sum()
     assert float(sink) > 0.5
-
-
-def test_hard_foreground_moves_the_boxes_share_onto_the_corner_whose_field_is_wrong():
-    targets = _targets()
-    outputs = _outputs_from(targets, direction_offset=0.01)
-    with torch.no_grad():
-        outputs["direction"][0, :, 22:38, 32:48] -= 1.0  # no sink at the corner (40, 30): its box is wrong
-    even = CeDiRNetLoss(uncertainty_weighting=False)
-    focused = CeDiRNetLoss(uncertainty_weighting=False, hard_foreground_gamma=1.0)
-    assert float(focused(outputs, targets)[1]["direction"]) > 1.3 * float(even(outputs, targets)[1]["direction"])
-    error = (outputs["direction"] - targets["direction"]).abs().detach().mean(dim=1, keepdim=True)
-    boxes = (targets["orientation_mask"] > 0) & (targets["direction_weight"] > 0)
-    weight = focused._focus(targets["direction_weight"], error, boxes, 1.0)
-    share = (targets["direction_weight"][0] * boxes[0]).sum()
-    assert float((weight[0] * boxes[0]).sum()) == pytest.approx(float(share), rel=1e-5)  # the boxes keep their half
-    assert torch.equal(weight[0][~boxes[0]], targets["direction_weight"][0][~boxes[0]])  # the background its own
-    wrong_box = weight[0, 0, 22:38, 32:48].sum() / share
-    assert float(wrong_box) > 0.8  # against ~0.5 evenly (two boxes)
-    # both regions focused at once: each keeps its share
-    both = CeDiRNetLoss(uncertainty_weighting=False, hard_background_gamma=2.0, hard_foreground_gamma=2.0)
-    total, parts = both(outputs, targets)
-    assert torch.isfinite(total) and float(parts["direction"]) > 0
-    with pytest.raises(ValueError, match="hard_foreground_gamma"):
-        CeDiRNetLoss(hard_foreground_gamma=-0.5)
 
 
 def test_hard_background_gamma_zero_is_the_paper_loss():

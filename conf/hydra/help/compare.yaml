@@ -14,3 +14,4 @@ header: |-
     python -m pipeline.compare methods=[cedirnet,heatmap] seeds=[0,1,2] budget_minutes=10
     python -m pipeline.compare 'demo_overrides=["out=runs/demo_big","generation.train.n=2000"]' out=runs/compare_big
     python -m pipeline.compare 'method_overrides={cedirnet: ["loss.hard_background_gamma=0"]}' out=runs/compare_paper_loss
+    python -m pipeline.compare 'peak_windows.centernet=[3]' out=runs/compare_own_windows   # CenterNet's published 3x3 peaks
