@@ -448,18 +448,24 @@ def _string_list(cfg: DictConfig, key: str) -> list[str]:
     return list(value)
 
 
+def _by_method(cfg: DictConfig, key: str, known: Sequence[str], what: str) -> list[tuple[str, Any]]:
+    """The (method, value) items of the mapping ``cfg[key]``, every method a conf/method name."""
+    mapping = cfg.get(key) or {}
+    if not isinstance(mapping, (dict, DictConfig)):
+        raise InputError(f"{key} must map a method to {what}, got {mapping!r}")
+    for method in mapping:
+        if method not in known:
+            raise InputError(f"{key}.{method}: unknown method; available (conf/method): {', '.join(known)}")
+    return list(mapping.items())
+
+
 def check_peak_windows(cfg: DictConfig, known: Sequence[str]) -> None:
     """``peak_windows`` maps methods that decode heatmap peaks to lists of odd windows >= 1."""
     import inspect
 
     from hydra.utils import get_class
 
-    windows = cfg.get("peak_windows") or {}
-    if not isinstance(windows, (dict, DictConfig)):
-        raise InputError(f"peak_windows must map a method to a list of odd peak windows, got {windows!r}")
-    for method, tried in windows.items():
-        if method not in known:
-            raise InputError(f"peak_windows.{method}: unknown method; available (conf/method): {', '.join(known)}")
+    for method, tried in _by_method(cfg, "peak_windows", known, "a list of odd peak windows"):
         if not OmegaConf.is_list(tried) or not all(isinstance(w, int) and not isinstance(w, bool) and w >= 1
                                                    and w % 2 == 1 for w in tried):
             raise InputError(f"peak_windows.{method} must be a list of odd integers >= 1, e.g. [3, 5, 7], "
@@ -498,11 +504,7 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
         check_integer(f"seeds[{index}]", seed, 0)
     _string_list(cfg, "seeded_methods")
     own = cfg.get("method_overrides") or {}
-    if not isinstance(own, (dict, DictConfig)):
-        raise InputError(f"method_overrides must map a method to a list of conf/train.yaml overrides, got {own!r}")
-    for method, extra in own.items():
-        if method not in known:
-            raise InputError(f"method_overrides.{method}: unknown method; available (conf/method): {', '.join(known)}")
+    for method, extra in _by_method(cfg, "method_overrides", known, "a list of conf/train.yaml overrides"):
         if not OmegaConf.is_list(extra) or not all(isinstance(item, str) for item in extra):
             raise InputError(f"method_overrides.{method} must be a list of overrides, e.g. "
                              f"[loss.hard_background_gamma=2.0], got {extra!r}")
