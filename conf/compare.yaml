@@ -51,7 +51,7 @@ labels:
   detr: DETR (corner boxes)
   deformable_detr: Deformable DETR (corner boxes)
 seeds: [0, 1]               # the methods in seeded_methods run every seed, the others the first only
-seeded_methods: [cedirnet, heatmap]
+seeded_methods: [cedirnet, heatmap, centernet]   # CeDiRNet, and the two methods closest to it
 
 # The same input for every method: RGB (Faster R-CNN takes RGB only; the paper's Table IV is
 # RGB). rgbd trains the others on RGB-D and leaves Faster R-CNN on RGB (the table says so).
@@ -61,7 +61,7 @@ channels: rgb
 # its precision (amp=native: bf16 autocast where the CPU has bf16 units, fp32 elsewhere; every
 # method trains under it, Faster R-CNN's RoIAlign included: 2.1 -> 2.8 steps/s on 24 Dec's CPU).
 train_overrides: [experiment=cpu_demo, trainer.amp=native]
-budget_minutes: 5           # training time per run (trainer.max_minutes); 6 runs ~ 35 min in all
+budget_minutes: 5           # training time per run (trainer.max_minutes); 7 runs ~ 40 min in all
 # cpu_demo's trainer.fit_to_budget then ends a run's LR schedule inside its budget when the probe's plan
 # turns out too long for the run's real pace (simgen 2.5's CeDiRNet runs were cut 73 and 100 steps short).
 # epochs: auto sizes each method's LR schedule to end inside the budget: a probe of

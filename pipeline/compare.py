@@ -73,13 +73,16 @@ class RunSpec:
 
 
 def plan_runs(cfg: DictConfig) -> list[RunSpec]:
-    """The (method, seed) runs, methods in config order, seeds ascending."""
+    """The (method, seed) runs, methods in config order, seeds ascending. A method of
+    ``seeded_methods`` that ``methods`` leaves out is simply not run (``methods=[cedirnet,heatmap]``
+    with the default list); a name that is no method at all is refused."""
     seeds = [int(s) for s in cfg.seeds]
     if not seeds:
         raise InputError("seeds is empty; give at least one, e.g. seeds=[0]")
-    unknown = set(cfg.seeded_methods or []) - set(cfg.methods)
+    unknown = set(cfg.seeded_methods or []) - set(cfg.models)
     if unknown:
-        raise InputError(f"seeded_methods {sorted(unknown)} are not in methods {list(cfg.methods)}")
+        raise InputError(f"seeded_methods {sorted(unknown)}: unknown method(s); the methods are "
+                         f"{', '.join(sorted(cfg.models))}")
     missing = [m for m in cfg.methods if m not in cfg.models]
     if missing:
         raise InputError(f"models: no model for {missing}; add models.<method>=<conf/model name>")

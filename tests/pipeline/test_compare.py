@@ -36,13 +36,16 @@ def test_plan_runs_two_seeds_for_the_seeded_methods(tmp_path):
     cfg = compose_compare([f"out={tmp_path}"])
     names = [spec.name for spec in plan_runs(cfg)]
     assert names == ["cedirnet_seed0", "cedirnet_seed1", "heatmap_seed0", "heatmap_seed1", "centernet_seed0",
-                     "faster_rcnn_seed0"]
+                     "centernet_seed1", "faster_rcnn_seed0"]
     cfg = compose_compare([f"out={tmp_path}", "methods=[heatmap,cedirnet]", "seeds=[3,4,5]",
                            "seeded_methods=[cedirnet]"])
     assert [spec.name for spec in plan_runs(cfg)] == ["heatmap_seed3", "cedirnet_seed3", "cedirnet_seed4",
                                                         "cedirnet_seed5"]
-    with pytest.raises(ValueError, match="seeded_methods"):
-        plan_runs(compose_compare([f"out={tmp_path}", "methods=[heatmap]"]))
+    # a seeded method left out of methods is not run; a name that is no method is refused
+    assert [spec.name for spec in plan_runs(compose_compare([f"out={tmp_path}", "methods=[heatmap]"]))] == \
+        ["heatmap_seed0", "heatmap_seed1"]
+    with pytest.raises(ValueError, match="seeded_methods.*cedirnett"):
+        plan_runs(compose_compare([f"out={tmp_path}", "seeded_methods=[cedirnett]"]))
 
 
 def test_a_run_folder_is_reused_only_for_the_overrides_it_was_trained_with(tmp_path):
@@ -96,7 +99,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         out = tmp_path / "compare"
         assert (demo_out / "data" / "train" / ".demo_generation.json").is_file()  # the demo's sets, by its code
         runs = ["cedirnet_seed0", "cedirnet_seed1", "heatmap_seed0", "heatmap_seed1", "centernet_seed0",
-                "faster_rcnn_seed0"]
+                "centernet_seed1", "faster_rcnn_seed0"]
         assert [r["run"] for r in result["rows"]] == runs
         for row in result["rows"]:
             assert row["steps"] == 3 and row["test_images"] == 2 and row["calibration_images"] == 3
@@ -108,7 +111,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
 
         with open(out / "compare_runs.csv") as f:
             table = list(csv.DictReader(f))
-        assert len(table) == 6 and {r["Seed"] for r in table} == {"0", "1"}
+        assert len(table) == 7 and {r["Seed"] for r in table} == {"0", "1"}
         assert {"Backbone", "Steps", "Minutes", "P [%]", "R [%]", "F1@20 [%]", "F1@10 [%]", "F1@5 [%]",
                 "Test images"} <= set(table[0])
         assert all(r["Test images"] == "2" and r["Steps"] == "3/" + r["Steps"].split("/")[1] for r in table)
@@ -118,7 +121,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
         assert windows["centernet_seed0"] in cfg.peak_windows.centernet
         assert windows["heatmap_seed1"] in cfg.peak_windows.heatmap and windows["faster_rcnn_seed0"] is None
         assert [r["Peak window"] for r in table][-1] == "own"
-        for row in result["rows"][:5]:  # the chosen window is the first of the best on the training images
+        for row in result["rows"][:6]:  # the chosen window is the first of the best on the training images
             tried = {int(w): f1 for w, f1 in row["train_f1_by_peak_window"].items()}
             assert list(tried) == list(cfg.peak_windows[row["method"]])
             assert row["peak_window"] == next(w for w, f1 in tried.items() if f1 == max(tried.values()))
@@ -126,7 +129,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
             methods = list(csv.DictReader(f))
         assert [r["Method"] for r in methods] == ["CeDiRNet-3DoF", "Cloth keypoints (heatmaps)",
                                                   "CenterNet (heatmap + offset)", "Faster R-CNN (corner boxes)"]
-        assert methods[0]["F1@20 spread"] != "-" and methods[2]["F1@20 spread"] == "-"
+        assert methods[2]["F1@20 spread"] != "-" and methods[3]["F1@20 spread"] == "-"
         markdown = (out / "compare.md").read_text()
         assert "**CeDiRNet-3DoF leads**" in markdown or "**CeDiRNet-3DoF does not lead**" in markdown
         assert markdown.count("| Faster R-CNN") == 2  # the method table and the run table
@@ -134,7 +137,7 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
                 and "cedirnet: `loss.hard_background_gamma=2.0`" in markdown)  # rows trained off their defaults
         assert "(`peak_windows`, in each method's output pixels): cedirnet 11, 21, 31;" in markdown
         stored = json.loads((out / "compare.json").read_text())
-        assert len(stored["runs"]) == 6 and stored["verdict"]["text"] == result["verdict"]["text"]
+        assert len(stored["runs"]) == 7 and stored["verdict"]["text"] == result["verdict"]["text"]
         for name in runs:  # the epoch plan came from the probe and is stored with the run
             plan = json.loads((out / "runs" / name / "compare_plan.json").read_text())
             assert plan["probe"]["step_seconds"] > 0

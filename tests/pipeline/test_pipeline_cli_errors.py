@@ -60,7 +60,7 @@ def test_shift_suite_without_a_demo_model(workdir):
     (["seeds=[]"], ["seeds"]),
     (["seeds=[0,1.5]"], ["seeds[1]", "1.5"]),
     (["seeds=3"], ["seeds", "list"]),
-    (["methods=[heatmap]", "seeded_methods=[cedirnet]"], ["seeded_methods", "cedirnet"]),
+    (["seeded_methods=[cedirnett]"], ["seeded_methods", "cedirnett", "unknown"]),
     (["models.heatmap=heatmap_mobilenet"], ["models.heatmap=heatmap_mobilenet", "conf/model"]),
     (["budget_minutes=0"], ["budget_minutes"]),
     (["budget_minutes=-2"], ["budget_minutes", "-2"]),
