@@ -120,19 +120,24 @@ def train_overrides(cfg: DictConfig, spec: RunSpec, train_root: Path, epochs: in
     return overrides
 
 
+def probe_identity(cfg: DictConfig, method: str, train_root: Path) -> tuple[RunSpec, dict[str, Any]]:
+    """The probe's run (out/probe/<method>) and what its measurement depends on: the probe's
+    length, the data and its conf/train.yaml overrides (a changed recipe or ``method_overrides``,
+    another head or loss, is another step time)."""
+    spec = RunSpec(method, int(cfg.seeds[0]), Path(cfg.out) / "probe" / method)
+    return spec, {"probe_steps": max(2, int(cfg.probe_steps)), "long_segments": PROBE_LONG_SEGMENTS,
+                  "train_root": str(train_root), "overrides": train_overrides(cfg, spec, train_root, epochs=1000)}
+
+
 def stored_probe(cfg: DictConfig, method: str, train_root: Path) -> dict[str, Any] | None:
     """The method's probe record (out/probe/<method>.json) when it was measured the way this
-    configuration would measure it, else None: a changed recipe or ``method_overrides``
-    (another head, another loss) is another step time."""
+    configuration would measure it (:func:`probe_identity`), else None."""
     record = Path(cfg.out) / "probe" / f"{method}.json"
     if not record.is_file():
         return None
     stored = json.loads(record.read_text())
-    spec = RunSpec(method, int(cfg.seeds[0]), Path(cfg.out) / "probe" / method)
-    current = (stored.get("probe_steps") == max(2, int(cfg.probe_steps)) and stored.get("train_root") == str(train_root)
-               and stored.get("long_segments") == PROBE_LONG_SEGMENTS
-               and stored.get("overrides") == train_overrides(cfg, spec, train_root, epochs=1000))
-    return stored if current else None
+    _, identity = probe_identity(cfg, method, train_root)
+    return stored if all(stored.get(k) == v for k, v in identity.items()) else None
 
 
 def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[str, float]:
@@ -158,15 +163,13 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     stored = stored_probe(cfg, method, train_root)
     if stored is not None:
         return stored
-    steps = max(2, int(cfg.probe_steps))
-    run_dir = Path(cfg.out) / "probe" / method
-    spec = RunSpec(method, int(cfg.seeds[0]), run_dir)
-    probed = train_overrides(cfg, spec, train_root, epochs=1000)
+    spec, identity = probe_identity(cfg, method, train_root)
+    steps, run_dir = identity["probe_steps"], spec.run_dir
     if run_dir.exists():  # a checkpoint of other settings would be resumed
         shutil.rmtree(run_dir)
     elapsed = [0.0]
     for max_steps in (1, 1 + steps, 1 + 5 * steps, 1 + 9 * steps):
-        overrides = [*probed, f"trainer.max_steps={max_steps}",
+        overrides = [*identity["overrides"], f"trainer.max_steps={max_steps}",
                      "trainer.max_minutes=null", "trainer.tensorboard=false", "trainer.checkpoint_every_steps=0",
                      "trainer.progress=false"]
         train_run(compose(config_name="train", overrides=overrides))
@@ -177,8 +180,7 @@ def probe_step_seconds(cfg: DictConfig, method: str, train_root: Path) -> dict[s
     step = (long - short) / (3 * steps)
     if not step > 0:  # noise on a loaded machine: fall back to the long segment's average
         step = long / (4 * steps)
-    measured = {"step_seconds": step, "steps_per_epoch": int(state["total_steps"]) // 1000, "probe_steps": steps,
-                "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "overrides": probed}
+    measured = {"step_seconds": step, "steps_per_epoch": int(state["total_steps"]) // 1000, **identity}
     atomic_write_json(Path(cfg.out) / "probe" / f"{method}.json", measured)
     return measured
 
@@ -363,8 +365,7 @@ def _finite(value: Any) -> float:
 
 
 RUN_HEADER = ["Method", "Backbone", "Input", "Seed", "Steps", "Epochs", "Minutes", "Threshold", "Peak window",
-              "P [%]", "R [%]",
-              "F1@20 [%]", "F1@10 [%]", "F1@5 [%]", "Test images"]
+              "P [%]", "R [%]", "F1@20 [%]", "F1@10 [%]", "F1@5 [%]", "Test images"]
 METHOD_HEADER = ["Method", "Backbone", "Input", "Seeds", "Steps (mean)", "Minutes (mean)", "P [%]", "R [%]",
                  "F1@20 [%]", "F1@20 spread", "F1@10 [%]", "F1@5 [%]", "Test images"]
 
@@ -588,7 +589,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
                "train_overrides": list(cfg.train_overrides),
                "method_overrides": {m: list(extra) for m, extra in (cfg.get("method_overrides") or {}).items()
                                     if m in cfg.methods},
-               "peak_windows": {m: peak_windows(cfg, m) for m in cfg.methods if peak_windows(cfg, m)},
+               "peak_windows": {m: tried for m in cfg.methods if (tried := peak_windows(cfg, m))},
                "timings_seconds": timings,
                "command": with_command_line_overrides(COMPARE_COMMAND)}
     paths = write_outputs(out, rows, summary, decision, context)

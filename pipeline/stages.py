@@ -132,7 +132,6 @@ def calibrate_threshold(detector, train_root: Path, images: int,
     return threshold, results
 
 
-
 class Calibration(NamedTuple):
     """What :func:`calibrate_decoding` picked on the training images."""
 
@@ -166,6 +165,6 @@ def calibrate_decoding(detector, train_root: Path, images: int, candidate_thresh
         threshold, results = calibrate_threshold(detector, train_root, images, candidate_threshold)
         tried[int(window)] = (threshold, results)
     f1 = {window: float(results["metrics"].get("f1@20px") or 0.0) for window, (_, results) in tried.items()}
-    best = max(f1, key=lambda window: (f1[window], -list(f1).index(window)))
+    best = max(f1, key=f1.get)  # max keeps the first of equal ones
     options["window"] = best
     return Calibration(tried[best][0], tried[best][1], best, f1)
