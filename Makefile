@@ -51,7 +51,7 @@ detectors: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgb
 
 # Every method (CeDiRNet-3DoF, heatmaps, CenterNet, Faster R-CNN) on the demo's data, same recipe,
-# backbone and budget each, same evaluator: runs/compare/compare.md (conf/compare.yaml; ~35 min).
+# backbone and budget each, same evaluator: runs/compare/compare.md (conf/compare.yaml; 7 runs, ~40 min from scratch).
 compare: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.compare
 
