@@ -70,10 +70,15 @@ budget_minutes: 5           # training time per run (trainer.max_minutes); 7 run
 # epochs = budget_fill x budget / (step time x steps per epoch), at most max_epochs, rounded up when
 # the trainer fits its schedule to the budget (fit_to_budget, as cpu_demo) and down otherwise: rounded
 # down, 22 Dec's heatmap runs planned 1 epoch for a fit of 1.999 and trained 2.2 of their 5 minutes.
+# With fit_to_budget the fit is first multiplied by plan_headroom: the trainer shortens a schedule
+# that is too long (from its 30th step on), but never lengthens one, and a run on a machine faster
+# than at the probe ended early (24 Dec: 15-minute CeDiRNet seed 0 planned 8 epochs and trained 12.8
+# of its 15 minutes).
 # An integer trains that many epochs (cut off by the budget if they do not fit).
 epochs: auto
 probe_steps: 10             # >= 2 (the probe trains 1 + 9 x this many steps)
 budget_fill: 0.9
+plan_headroom: 1.5          # >= 1; with fit_to_budget, covers a run up to 1.5x faster than its probe
 max_epochs: 30
 
 # Scoring, as the demo: the threshold picked on training images, the test set at its native

@@ -47,6 +47,7 @@ from dataset_contract.cli import (
 )
 from dataset_contract.io import atomic_write_bytes, atomic_write_json
 from dataset_contract.resources import config_dir, config_path
+from pipeline.stages import generated_set_identity
 
 RESULTS_JSON = "compare.json"
 COMPARE_COMMAND = "make compare (= python -m pipeline.compare; overrides as in conf/compare.yaml)"
@@ -126,7 +127,8 @@ def probe_identity(cfg: DictConfig, method: str, train_root: Path) -> tuple[RunS
     another head or loss, is another step time)."""
     spec = RunSpec(method, int(cfg.seeds[0]), Path(cfg.out) / "probe" / method)
     return spec, {"probe_steps": max(2, int(cfg.probe_steps)), "long_segments": PROBE_LONG_SEGMENTS,
-                  "train_root": str(train_root), "overrides": train_overrides(cfg, spec, train_root, epochs=1000)}
+                  "train_root": str(train_root), "train_set": generated_set_identity(train_root),
+                  "overrides": train_overrides(cfg, spec, train_root, epochs=1000)}
 
 
 def stored_probe(cfg: DictConfig, method: str, train_root: Path) -> dict[str, Any] | None:
@@ -193,9 +195,10 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path, train_cfg: 
     Whole epochs rounded down left most of some budgets unused (22 Dec: the heatmap runs
     planned 1 epoch for a fit of 1.999 and trained 2.2 of their 5 minutes). Where the
     recipe's trainer fits its schedule to the budget itself (``trainer.fit_to_budget``, on
-    in cpu_demo, read from the run's composed ``train_cfg``), the epochs are rounded up
-    instead: the trainer ends the schedule where the budget ends, so every method trains for
-    the whole budget."""
+    in cpu_demo, read from the run's composed ``train_cfg``), the fit times ``plan_headroom``
+    is rounded up instead: the trainer ends the schedule where the budget ends, so every
+    method trains for the whole budget, also when the run is faster than its probe (the
+    trainer only ever shortens a schedule)."""
     plan = spec.run_dir / PLAN_FILE
     if plan.is_file():
         return int(json.loads(plan.read_text())["epochs"])
@@ -205,7 +208,10 @@ def planned_epochs(cfg: DictConfig, spec: RunSpec, train_root: Path, train_cfg: 
         probe = probe_step_seconds(cfg, spec.method, train_root)
         fits = float(cfg.budget_fill) * 60 * float(cfg.budget_minutes) / (
             probe["step_seconds"] * max(1, probe["steps_per_epoch"]))
-        rounded = math.ceil(fits) if train_cfg.trainer.get("fit_to_budget", False) else math.floor(fits)
+        if train_cfg.trainer.get("fit_to_budget", False):
+            rounded = math.ceil(fits * float(cfg.plan_headroom))  # the trainer shortens, never lengthens
+        else:
+            rounded = math.floor(fits)
         epochs = int(min(int(cfg.max_epochs), max(1, rounded)))
     atomic_write_json(plan, {"epochs": epochs, "budget_minutes": float(cfg.budget_minutes), "probe": probe})
     return epochs
@@ -229,6 +235,21 @@ def check_run_is_this_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> N
                          f"remove that directory to retrain it this way, or pick another out=")
 
 
+def check_trained_on_this_set(spec: RunSpec, record: Path, train_root: Path) -> None:
+    """Refuse a run trained on another set in the same folder (the demo's data regenerated
+    by another simgen version or other settings): skipped as finished, it would be scored as
+    if this set had trained it. Runs recorded before sets were recorded are taken as they are."""
+    stored = json.loads(record.read_text())
+    if "train_set" not in stored:
+        return
+    now = generated_set_identity(train_root)
+    if stored["train_set"] != now:
+        was, is_ = (f"{x.get('generator_version')}, configs {x.get('configs_sha256')}" if x else "not made by the demo"
+                    for x in (stored["train_set"], now))
+        raise InputError(f"{spec.run_dir} was trained on another {train_root} ({was}; now {is_}); remove that "
+                         f"directory to retrain it on this set, or pick another out=")
+
+
 def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     """Train (or resume, or skip when finished or out of budget) one run."""
     from hydra import compose
@@ -238,7 +259,10 @@ def train_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> None:
     spec.run_dir.mkdir(parents=True, exist_ok=True)
     record = spec.run_dir / RUN_OVERRIDES
     if not record.is_file():
-        atomic_write_json(record, {"overrides": train_overrides(cfg, spec, train_root)})
+        atomic_write_json(record, {"overrides": train_overrides(cfg, spec, train_root),
+                                   "train_set": generated_set_identity(train_root)})
+    else:
+        check_trained_on_this_set(spec, record, train_root)
     train_cfg = compose(config_name="train", overrides=train_overrides(cfg, spec, train_root))
     epochs = planned_epochs(cfg, spec, train_root, train_cfg)
     print(f"[compare] train {spec.name}: {epochs} epochs within {cfg.budget_minutes} min", flush=True)
@@ -267,7 +291,8 @@ def score_run(cfg: DictConfig, spec: RunSpec, train_root: Path, test_root: Path)
     key = {"step": int(state["step"]), "elapsed_seconds": float(state.get("elapsed_seconds", 0.0)),
            "train_root": str(train_root), "test_root": str(test_root),
            "calibration_images": int(cfg.calibration_images), "candidate_threshold": float(cfg.candidate_threshold),
-           "peak_windows": peak_windows(cfg, spec.method)}
+           "peak_windows": peak_windows(cfg, spec.method),
+           "sets": [generated_set_identity(train_root), generated_set_identity(test_root)]}
     cache = spec.run_dir / EVAL_CACHE
     if cache.is_file():
         stored = json.loads(cache.read_text())
@@ -529,6 +554,10 @@ def check_inputs(cfg: DictConfig) -> DictConfig:
             raise InputError(f"epochs must be auto or an integer >= 1, got {cfg.epochs!r}") from None
     check_integer("probe_steps", cfg.probe_steps, 2)
     check_positive_number("budget_fill", cfg.budget_fill, allow_none=False)
+    check_positive_number("plan_headroom", cfg.plan_headroom, allow_none=False)
+    if float(cfg.plan_headroom) < 1:
+        raise InputError(f"plan_headroom must be >= 1 (a schedule the trainer can only shorten), "
+                         f"got {cfg.plan_headroom!r}")
     check_integer("max_epochs", cfg.max_epochs, 1)
     check_integer("calibration_images", cfg.calibration_images, 1)
     check_positive_number("candidate_threshold", cfg.candidate_threshold, allow_none=False)

@@ -82,6 +82,18 @@ def generate(out: Path, n: int, seed: int, workers: int, overrides: Sequence[str
     return out, seconds
 
 
+def generated_set_identity(root: Path) -> dict[str, Any] | None:
+    """The request and generator identity a set was made with by :func:`generate` (its
+    marker, without the timing), or None for a set made some other way. A run that records
+    it can tell the set it was trained on from a set regenerated in the same folder."""
+    marker = Path(root) / DONE_MARKER
+    if not marker.is_file():
+        return None
+    recorded = json.loads(marker.read_text())
+    recorded.pop("wall_seconds", None)
+    return recorded
+
+
 def detector_dataset_args(detector: Any) -> dict[str, Any]:
     """TowelDataset arguments that reproduce a detector's preprocessing (size, resize,
     channels, depth encoding), so datasets are read as the checkpoint was trained."""

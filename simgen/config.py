@@ -209,6 +209,8 @@ class CrumpleConfig:
                                "3_cloth_1_table", "1_cloth_1_table_crumpled", "2_cloth", "fold_1x", "fold_2x")})
     max_class_retries: int = 3                    # re-plans from the laid-down state when the class is missed
     class_retries: dict[str, int] = field(default_factory=dict)   # per-class max_class_retries
+    # misses from one kept waypoint state before it is dropped and the recipe re-planned from the start
+    waypoint_retries: int = 2
     # reject (reason class_missed) a configuration that ends, after its retries, in a class of
     # weight 0 or in none of the ten: for sets that must hold only some classes (crumple=folded_only)
     reject_missed_class: bool = False

@@ -143,6 +143,9 @@ class TowelSampler:
             if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
                 raise ConfigError(f"config key 'crumple.class_retries.{name}' must be an integer >= 0, "
                                   f"got {retries!r}")
+        retries = self.crumple.waypoint_retries
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 1:
+            raise ConfigError(f"config key 'crumple.waypoint_retries' must be an integer >= 1, got {retries!r}")
         check_camera_config(self.camera)
         t = self.textures
         self.texture_source = TextureSource.from_config(t)
@@ -459,7 +462,7 @@ class TowelSampler:
                 result.actions = resumed["actions"] + result.actions
                 result.folds += resumed["folds"]
             elif result.waypoint is not None:
-                kept = dict(result.waypoint, rest=steps[waypoint[0]:])
+                kept = dict(result.waypoint, rest=steps[waypoint[0]:], misses=0)
             if not result.ok and attempt == last:
                 return result, None, tries
             # a try abandoned or failed (not settled, sunk, unstable) before the last one is
@@ -469,6 +472,10 @@ class TowelSampler:
                               primitives=[m["primitive"] for m in result.actions], from_waypoint=resumed is not None))
             if state is not None and state.name == target:
                 break
+            if resumed is not None:
+                resumed["misses"] += 1
+                if resumed["misses"] >= self.crumple.waypoint_retries:
+                    kept = None   # this waypoint keeps missing: re-plan from the laid-down towel
         return result, state, tries
 
     def _draw_scene(self, streams: dict[str, np.random.Generator]) -> tuple[SceneSpec, dict]:

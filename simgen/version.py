@@ -4,4 +4,4 @@ Bump it whenever a change alters the samples produced for a given (seed, index, 
 so datasets made by different generator versions can be told apart.
 """
 
-GENERATOR_VERSION = "simgen-2.5.0"
+GENERATOR_VERSION = "simgen-2.6.0"

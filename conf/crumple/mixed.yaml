@@ -16,6 +16,11 @@ target_classes: {4_table: 1.0, 2_cloth_2_table: 1.0, 2_cloth_1_table: 1.0, 2_tab
                  3_cloth_1_table: 1.0, 1_cloth_1_table_crumpled: 1.0, 2_cloth: 1.0, fold_1x: 1.0, fold_2x: 1.0}
 max_class_retries: 3               # re-plans from the laid-down towel when the settled class misses the target
 class_retries: {}                  # per-class max_class_retries, e.g. {fold_2x: 5}
+# A recipe's waypoint (simgen.recipes.WAYPOINTS: fold_2x passes fold_1x) is dropped after this many
+# misses from it, and the next try re-plans from the laid-down towel: a first fold that leaves the
+# towel where the second cannot quarter it misses every time (24 Dec, 24 towels aimed at fold_2x,
+# seed 7, 6 retries: kept to the end 8 reached, CPU 1.62 s a sample; dropped after 2 misses 10, 1.46 s).
+waypoint_retries: 2
 wrinkle_probability: 0.5           # chance of a push or twist step in a recipe
 lay_height_range_m: [0.02, 0.08]   # recipes start from a towel spread out by hand
 lay_tilt_max_deg: 6.0

@@ -19,4 +19,4 @@ defaults:
 mode_weights: {flat: 0.0, drop: 0.0, hang_drop: 0.0, crumple: 0.0, fold: 0.0, targeted: 1.0}
 target_classes: {4_table: 1.0, 2_cloth_2_table: 1.0, 2_cloth_1_table: 1.0, 2_table: 0.8, 1_table_1_cloth: 1.0,
                  3_cloth_1_table: 1.5, 1_cloth_1_table_crumpled: 1.8, 2_cloth: 1.0, fold_1x: 1.0, fold_2x: 2.2}
-class_retries: {1_cloth_1_table_crumpled: 6, 2_cloth: 5}
+class_retries: {1_cloth_1_table_crumpled: 6, 2_cloth: 5, fold_2x: 6}

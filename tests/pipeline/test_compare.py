@@ -156,23 +156,24 @@ def test_compare_runs_end_to_end_and_resumes(tmp_path):
 
 def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(tmp_path):
     """A probe that fits 1.5 epochs into the budget: with cpu_demo's fit_to_budget the plan is
-    2 epochs (the trainer ends the schedule where the budget ends, so the whole budget is
-    used), without it 1 (a plan that does not fit would be cut with its LR still high)."""
+    3 epochs (1.5 x plan_headroom 1.5, rounded up: the trainer ends the schedule where the
+    budget ends, so the whole budget is used even when the run is faster than the probe),
+    without it 1 (a plan that does not fit would be cut with its LR still high)."""
     from pipeline.compare import PROBE_LONG_SEGMENTS, RunSpec, planned_epochs, stored_probe, train_overrides
 
     train_root = tmp_path / "train"
-    for fit_to_budget, expected in ((True, 2), (False, 1)):
+    for fit_to_budget, expected in ((True, 3), (False, 1)):
         out = tmp_path / f"fit_{fit_to_budget}"
         (out / "probe").mkdir(parents=True)
         step = 0.9 * 60 * 5.0 / (1.5 * 250)
         with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
             cfg = compose(config_name="compare", overrides=[
-                f"out={out}", "budget_minutes=5", "budget_fill=0.9", "probe_steps=10",
+                f"out={out}", "budget_minutes=5", "budget_fill=0.9", "plan_headroom=1.5", "probe_steps=10",
                 f'train_overrides=["experiment=cpu_demo","trainer.fit_to_budget={str(fit_to_budget).lower()}"]'])
             probed = train_overrides(cfg, RunSpec("cedirnet", 0, out / "probe" / "cedirnet"), train_root, epochs=1000)
             (out / "probe" / "cedirnet.json").write_text(json.dumps(
                 {"step_seconds": step, "steps_per_epoch": 250, "probe_steps": 10,
-                 "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "overrides": probed}))
+                 "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "train_set": None, "overrides": probed}))
             assert stored_probe(cfg, "cedirnet", train_root)["step_seconds"] == step
             spec = RunSpec("cedirnet", 0, out / "cedirnet_seed0")
             spec.run_dir.mkdir()
@@ -206,3 +207,27 @@ def test_reports_name_the_command_line_overrides_they_were_made_with():
             "`python -m x budget_minutes=150`, with the overrides `budget_minutes=15 'methods=[cedirnet,centernet]'`"
     finally:
         HydraConfig.instance().cfg = None
+
+
+def test_a_run_trained_on_another_generation_of_its_set_is_refused(tmp_path):
+    """The demo's data regenerated in the same folder (another simgen version): a finished
+    run would be skipped and scored as this set's. Its record names the set it was trained
+    on, so it is refused, naming the run folder; a run recorded before sets were is taken."""
+    from pipeline.compare import RUN_OVERRIDES, RunSpec, check_trained_on_this_set
+    from pipeline.stages import DONE_MARKER, generated_set_identity
+
+    train_root = tmp_path / "train"
+    train_root.mkdir()
+    made = {"n": 8, "seed": 1, "overrides": [], "generator_version": "simgen-2.5.0", "configs_sha256": "a" * 16}
+    (train_root / DONE_MARKER).write_text(json.dumps({**made, "wall_seconds": 3.0}))
+    assert generated_set_identity(train_root) == made          # the request, not its timing
+    spec = RunSpec("cedirnet", 0, tmp_path / "cedirnet_seed0")
+    spec.run_dir.mkdir()
+    record = spec.run_dir / RUN_OVERRIDES
+    record.write_text(json.dumps({"overrides": [], "train_set": made}))
+    check_trained_on_this_set(spec, record, train_root)        # the same set
+    (train_root / DONE_MARKER).write_text(json.dumps({**made, "generator_version": "simgen-2.6.0"}))
+    with pytest.raises(InputError, match=r"cedirnet_seed0.*another.*simgen-2\.5\.0.*simgen-2\.6\.0"):
+        check_trained_on_this_set(spec, record, train_root)
+    record.write_text(json.dumps({"overrides": []}))            # an older record: taken as it is
+    check_trained_on_this_set(spec, record, train_root)

@@ -66,6 +66,7 @@ def test_shift_suite_without_a_demo_model(workdir):
     (["budget_minutes=-2"], ["budget_minutes", "-2"]),
     (["epochs=0"], ["epochs", "auto"]),
     (["epochs=sometimes"], ["epochs", "sometimes"]),
+    (["plan_headroom=0.8"], ["plan_headroom", "0.8", ">= 1"]),
     (['demo_overrides=["generation.train.n=0"]'], ["demo_overrides", "generation.train.n"]),
     (['train_overrides=["trainer.batch_size=0"]'], ["train_overrides", "trainer.batch_size"]),
     (["budget_minutess=3"], ["budget_minutess"]),               # a typo'd key: Hydra's error, on one line

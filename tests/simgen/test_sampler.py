@@ -189,3 +189,27 @@ def test_class_retries_override_the_retry_budget_of_their_class():
         TowelSampler(crumple={"class_retries": {"fold_3x": 2}})
     with pytest.raises(ConfigError, match=r"crumple\.class_retries\.fold_2x"):
         TowelSampler(crumple={"class_retries": {"fold_2x": -1}})
+
+
+@pytest.mark.gl
+@pytest.mark.skipif(not GL_OK, reason=GL_REASON or "no GL")
+def test_a_waypoint_that_keeps_missing_is_dropped_for_a_fresh_plan():
+    """crumple.waypoint_retries: seed 5's first fold_2x try passes the fold_1x waypoint and its
+    second fold from there misses. Allowed one miss from a waypoint, the next try re-plans from
+    the laid-down towel (a new first fold); allowed more, the tries stay on the kept waypoint."""
+    args = _SMALL_SCENE
+    crumple = {**_FOLD_2X_ONLY, "max_class_retries": 3}
+
+    def waypoint_tries(retries: int) -> list[bool]:
+        sampler = TowelSampler(crumple={**crumple, "waypoint_retries": retries}, **args)
+        tries = sampler.generate(seed=5, index=0).meta["configuration"]["tries"]
+        sampler.close()
+        return [bool(t["from_waypoint"]) for t in tries]
+
+    dropped = waypoint_tries(1)
+    assert dropped[:3] == [False, True, False], dropped          # the miss from the waypoint drops it
+    assert not any(a and b for a, b in zip(dropped, dropped[1:]))  # never two tries from one waypoint
+    kept = waypoint_tries(5)
+    assert kept[:3] == [False, True, True], kept
+    with pytest.raises(ConfigError, match=r"crumple\.waypoint_retries"):
+        TowelSampler(crumple={"waypoint_retries": 0})
