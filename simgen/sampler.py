@@ -429,7 +429,8 @@ class TowelSampler:
         class; the last try is kept whatever its class, and only its failure (not settled, sunk)
         rejects the configuration. Each retry re-plans from the laid-down state or, once a try
         has passed its recipe's waypoint (simgen.recipes), runs only the recipe's remaining
-        steps from the waypoint's state."""
+        steps from the waypoint's state, until ``crumple.waypoint_retries`` tries from it have
+        missed (a waypoint state the rest of the recipe cannot finish from misses every time)."""
         result = sim.lay_down(rng)
         if not result.ok:
             return result, None, []

@@ -21,9 +21,12 @@ data:
     geometric:            # a few hundred images must generalise: add flips and transposition
       _target_: training.data.GeometricAugmentation
 # DenseRegNet's own distance channel gates LocNet's heatmap (training/localization/distance_gate.py):
-# on simgen 2.5's demo test set it took F1@20 from 50.2 to 55.9 with the same weights.
+# on simgen 2.5's demo test set it took F1@20 from 50.2 to 55.9 with the same weights. Strength 8
+# (4 until 24 Dec): on three demo checkpoints the F1 on their own training images, where the
+# threshold is picked, rose with the strength (68.0 -> 68.6 and 68.2 -> 69.6 from 4 to 8), and so
+# did the held-out F1 (60.3 -> 61.7, 62.0 -> 63.0, 57.5 -> 58.6; docs/model.md, "Localizers").
 localizer:
-  distance_gate: 4.0
+  distance_gate: 8.0
 optim:
   optimizer:
     lr: 5.0e-4
