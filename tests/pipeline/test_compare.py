@@ -173,7 +173,8 @@ def test_auto_epochs_round_up_when_the_trainer_fits_its_schedule_to_the_budget(t
             probed = train_overrides(cfg, RunSpec("cedirnet", 0, out / "probe" / "cedirnet"), train_root, epochs=1000)
             (out / "probe" / "cedirnet.json").write_text(json.dumps(
                 {"step_seconds": step, "steps_per_epoch": 250, "probe_steps": 10,
-                 "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "train_set": None, "overrides": probed}))
+                 "long_segments": PROBE_LONG_SEGMENTS, "train_root": str(train_root), "train_set": None,
+                 "overrides": probed}))
             assert stored_probe(cfg, "cedirnet", train_root)["step_seconds"] == step
             spec = RunSpec("cedirnet", 0, out / "cedirnet_seed0")
             spec.run_dir.mkdir()
