@@ -107,6 +107,12 @@ class _SettledWorld:
     rejection: str | None
 
 
+def _check_count(key: str, value: object, minimum: int) -> None:
+    """A config count must be a true integer (not a bool or a float) of at least ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"config key '{key}' must be an integer >= {minimum}, got {value!r}")
+
+
 class TowelSampler:
     """Generates labelled towel samples; build it with hydra.utils.instantiate(cfg.sampler).
 
@@ -140,12 +146,8 @@ class TowelSampler:
             if name not in CONFIGURATION_CLASSES:
                 raise ConfigError(f"config key 'crumple.class_retries.{name}' is not a configuration class; "
                                   f"expected one of {', '.join(CONFIGURATION_CLASSES)}")
-            if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-                raise ConfigError(f"config key 'crumple.class_retries.{name}' must be an integer >= 0, "
-                                  f"got {retries!r}")
-        retries = self.crumple.waypoint_retries
-        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 1:
-            raise ConfigError(f"config key 'crumple.waypoint_retries' must be an integer >= 1, got {retries!r}")
+            _check_count(f"crumple.class_retries.{name}", retries, 0)
+        _check_count("crumple.waypoint_retries", self.crumple.waypoint_retries, 1)
         check_camera_config(self.camera)
         t = self.textures
         self.texture_source = TextureSource.from_config(t)
