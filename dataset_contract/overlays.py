@@ -54,5 +54,5 @@ def draw_overlay(rgb: np.ndarray, sample_points: np.ndarray, prediction: ImagePr
             if prediction.angles is not None:
                 _arrow(draw, corner, float(prediction.angles[j]), 0.8 * length, PRED_COLOUR, width)
             if show_scores:
-                draw.text((corner[0] + r + 1, corner[1] - 3 * r), f"{prediction.scores[j]:.2f}", fill=PRED_COLOUR)
+                draw.text((corner[0] + r + 1, corner[1] - 3 * r), f"{prediction.scores[j]:.2g}", fill=PRED_COLOUR)
     return np.asarray(image)
