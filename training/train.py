@@ -67,8 +67,11 @@ BEST = "best.pt"
 FIT_WARMUP_STEPS = 5
 FIT_MEASURE_STEPS = 25
 #: fit_to_budget: the schedule is fitted again every this many steps, at the pace measured so far
-#: (checkpoints, epoch starts and a machine that slows down all count)
+#: (checkpoints, epoch starts and a machine that slows down all count), and more often when the
+#: whole schedule is short: every tenth of it, at least every FIT_REFIT_MIN_STEPS (a 75-step fit
+#: with no refit before step 100 ran out of its budget at step ~60 on a machine that slowed down)
 FIT_REFIT_EVERY_STEPS = 100
+FIT_REFIT_MIN_STEPS = 5
 #: fit_to_budget: share of the budget the shortened schedule may fill (checkpoints, logging, noise)
 BUDGET_FILL = 0.95
 
@@ -168,7 +171,8 @@ class Trainer:
             that fit, so the learning rate reaches zero when the budget ends instead of
             being cut at a fifth of its peak (the demo's 2000 steps on a machine 1.65x
             slower than planned stopped at step 1602). It is fitted again every
-            FIT_REFIT_EVERY_STEPS steps at the pace measured since the first timing, which
+            FIT_REFIT_EVERY_STEPS steps (every tenth of a schedule shorter than 1000 steps)
+            at the pace measured since the first timing, which
             includes checkpoints and epoch starts (a first fit alone, from 25 bare steps,
             still ran out of time at step 1800 of 1836). A refit may also lengthen the
             schedule again, up to the planned steps, when the pace has improved (a demo whose
@@ -394,7 +398,8 @@ class Trainer:
 
     def _time_steps(self, segment_steps: int, pace_start: tuple[int, float] | None) -> tuple[int, float] | None:
         """fit_to_budget's clock: start timing after the warm-up, fit once the first steps are
-        timed, then again every FIT_REFIT_EVERY_STEPS; returns the (step, seconds) timing started at."""
+        timed, then again every FIT_REFIT_EVERY_STEPS (a tenth of a short schedule); returns the
+        (step, seconds) timing started at."""
         if not self.fit_to_budget:
             return pace_start
         if segment_steps == FIT_WARMUP_STEPS:
@@ -402,7 +407,8 @@ class Trainer:
         if pace_start is None:
             return None
         timed = self.step - pace_start[0]
-        if timed == FIT_MEASURE_STEPS or (timed > FIT_MEASURE_STEPS and self.step % FIT_REFIT_EVERY_STEPS == 0):
+        every = min(FIT_REFIT_EVERY_STEPS, max(FIT_REFIT_MIN_STEPS, self.schedule_steps // 10))
+        if timed == FIT_MEASURE_STEPS or (timed > FIT_MEASURE_STEPS and self.step % every == 0):
             pace = (self.elapsed_seconds - pace_start[1]) / timed
             self._fit_schedule(broadcast_scalar(pace, self.context, self.device))
         return pace_start

@@ -196,6 +196,26 @@ def test_fit_to_budget_refits_when_the_pace_changes_and_still_ends_at_zero(tmp_p
     assert trainer.scheduler.get_last_lr()[0] == pytest.approx(0.0, abs=1e-12)
 
 
+def test_a_short_fitted_schedule_is_refitted_every_tenth_of_it(tmp_path, shapes_root):
+    """A schedule fitted to 75 steps is not left alone until step 100: when the machine slows
+    to twice the timed pace after the first fit, the clock refits it within a tenth of the
+    schedule, from where it stands."""
+    trainer = make_trainer(tmp_path / "run", shapes_root, epochs=2000, max_minutes=0.1, fit_to_budget=True)
+    pace_start = (5, 0.5)
+    trainer.step, trainer.elapsed_seconds = 30, 0.5 + 25 * 0.07   # 25 timed steps at 0.07 s
+    trainer._time_steps(30, pace_start)
+    assert trainer.schedule_steps == 30 + math.floor((0.95 * 6 - 2.25) / 0.07) == 79
+    refits = []
+    for step in range(31, 79):
+        trainer.step, trainer.elapsed_seconds = step, trainer.elapsed_seconds + 0.14
+        before = trainer.schedule_steps
+        trainer._time_steps(step, pace_start)
+        if trainer.schedule_steps != before:
+            refits.append(step)
+    assert refits and refits[0] <= 30 + 79 // 10   # refitted within a tenth of the schedule
+    assert trainer.schedule_steps < 79 and trainer.scheduler.total_iters == trainer.schedule_steps
+
+
 def test_fit_to_budget_keeps_a_schedule_that_fits(tmp_path, shapes_root):
     trainer = make_trainer(tmp_path / "run", shapes_root, epochs=20, max_minutes=10.0, fit_to_budget=True)
     trainer.fit()
