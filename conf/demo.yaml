@@ -43,12 +43,15 @@ generation:
 # (1.27x faster steps on a 2-core AMD EPYC, benchmarks/bench_precision.py), fp32 elsewhere. 24 Dec, on the same sets: 8 epochs
 # fp32 (2000 steps, 8.2 min) 58.1; 8 epochs bf16 (2000 steps, 7.2 min) 57.8; 16 epochs bf16 (4047 steps, 14.2 min) 60.3.
 train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=24]
-# The whole demo's wall-clock budget: training gets what this invocation's generation left,
-# less after_training_minutes, at most cpu_demo's trainer.max_minutes (19) and at least
-# min_training_minutes (pipeline.demo.training_minutes). Measured on a 2-core machine:
-# evaluation 0.4 min, shift suite 3.5 min from scratch. null: train for trainer.max_minutes.
+# The whole demo's wall-clock budget: training gets what this invocation's generation left (the
+# shift suite's sets are generated before training, with the others), less after_training_minutes
+# for the evaluation and the suite's scoring, at most cpu_demo's trainer.max_minutes (19) and at
+# least min_training_minutes (pipeline.demo.training_minutes). Measured on a 2-core machine with
+# the sets in place: evaluation 0.2-0.4 min, the suite's scoring 0.3. (The suite's generation,
+# 2-5 minutes with the machine's speed, used to come after training, inside a fixed 4.5-minute
+# reserve: on 24 Dec's slow phase the demo ended at 31.1 minutes.) null: train for trainer.max_minutes.
 budget_minutes: 30
-after_training_minutes: 4.5
+after_training_minutes: 1.5
 min_training_minutes: 5
 
 calibration_images: 100     # training images used to pick the detection threshold

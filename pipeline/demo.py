@@ -11,6 +11,8 @@
    class and by simgen tag), the PR curve and an overlay gallery.
 4. Run the shift suite (pipeline.shift_suite): held-out sets that each move one axis
    away from the training distribution, with their F1 as a ratio of in-distribution F1.
+   Its sets are generated with the others, before training, so the training budget is
+   what all the generation left.
 
 Every step resumes: generation skips finished samples (simgen's own resume), training
 continues from last.pt within its time budget, evaluation is cheap and reruns.
@@ -40,6 +42,7 @@ from dataset_contract.cli import (
 )
 from dataset_contract.io import atomic_write_bytes
 from dataset_contract.resources import config_path
+from pipeline.shift_suite import generate_suite, run_suite, suite_enabled
 from pipeline.stages import (
     calibrate_threshold,
     detector_dataset_args,
@@ -243,6 +246,10 @@ def train(cfg: DictConfig) -> TrainedRun:
 
     train_root, test_root, generation_seconds = generate_sets(cfg)
     timings["generation (when it ran)"] = generation_seconds
+    if suite_enabled(cfg):
+        t = time.monotonic()
+        generate_suite(cfg)
+        timings["shift-suite generation"] = time.monotonic() - t
 
     # Imported after generation (which runs in subprocesses) so that they cost nothing if it fails.
     import torch
@@ -265,8 +272,9 @@ def train(cfg: DictConfig) -> TrainedRun:
 
 def training_minutes(cfg: DictConfig, configured: float | None, spent_minutes: float) -> float | None:
     """The training budget that keeps the whole demo inside ``cfg.budget_minutes``: what this
-    invocation's generation left, less ``after_training_minutes`` for the evaluation and the
-    shift suite, never more than the training config's own ``trainer.max_minutes`` and never
+    invocation's generation (the shift suite's sets included) left, less
+    ``after_training_minutes`` for the evaluation and the suite's scoring, never more than the
+    training config's own ``trainer.max_minutes`` and never
     under ``min_training_minutes``. A machine that simulates slowly then trains for less
     instead of running past the budget (fit_to_budget ends the schedule inside it)."""
     budget = cfg.get("budget_minutes")
@@ -318,14 +326,12 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
 
     shift_lines: list[str] = []
     shift_summary: dict[str, Any] = {}
-    if cfg.get("shift_suite") is not None and cfg.shift_suite.get("enabled", True):
-        from pipeline.shift_suite import run_suite
-
+    if suite_enabled(cfg):
         t = time.monotonic()
         shift_results, shift_lines = run_suite(cfg, detector, threshold, {"train": train_root, "test": test_root},
                                                reused_results={"test": native}, out=out)
         shift_summary = {name: result.metrics.get("f1@20px") for name, result in shift_results.items()}
-        timings["shift suite (generation when it ran + evaluation)"] = time.monotonic() - t
+        timings["shift suite (scoring; generation when it ran)"] = time.monotonic() - t
     timings["total (this invocation)"] = time.monotonic() - start
     sections = {
         "test_native": native, "table_runs": runs, "num_test": len(test_set),

@@ -9,7 +9,8 @@ reference row, ``in_distribution``, is the training distribution with a new seed
 set reports F1, P and R at 20 px and its F1 as a ratio of the reference's, passing at a
 target ratio (the brief: 0.9).
 
-``make demo`` runs it after training (conf/demo.yaml ``shift_suite``);
+``make demo`` generates its sets before training and scores them after it (conf/demo.yaml
+``shift_suite``);
 ``python -m pipeline.shift_suite`` re-runs it on the model the demo already trained (same
 config, same overrides: ``python -m pipeline.shift_suite shift_suite.n=20``). A set
 whose generation or evaluation fails (an override simgen does not know yet, say) is
@@ -267,16 +268,36 @@ def write_shift_suite(out: Path, results: Mapping[str, ShiftResult], sets: Seque
     return path
 
 
+def suite_enabled(cfg: DictConfig) -> bool:
+    """Whether the config asks for the suite (``shift_suite.enabled``, on unless set false)."""
+    return cfg.get("shift_suite") is not None and bool(cfg.shift_suite.get("enabled", True))
+
+
+def suite_sets(cfg: DictConfig) -> tuple[list[ShiftSet], dict[str, Path]]:
+    """The suite's sets from the demo config, and where each set it generates itself lives."""
+    sets = shift_sets_from_config(OmegaConf.to_container(cfg.shift_suite, resolve=True))
+    return sets, {s.name: Path(cfg.data_root) / "shift" / s.name for s in sets if s.reuse is None}
+
+
+def generate_suite(cfg: DictConfig) -> dict[str, tuple[Path, float] | BaseException]:
+    """Generate (or skip) the sets the suite makes itself, before there is a model to score.
+    The demo calls this before training, so that its training budget is what all of its
+    generation left: generated after training, the sets took 4-5 minutes that the budget
+    could only guess (a fixed reserve), and a slow machine ran the demo past its 30 minutes.
+    A set that fails here is generated again, and reported failed, when the suite runs."""
+    sets, roots = suite_sets(cfg)
+    return generate_sets(sets, roots, list(cfg.generation.common_overrides), int(cfg.generation.workers))
+
+
 def run_suite(cfg: DictConfig, detector: Any, threshold: float, roots: Mapping[str, Path],
               reused_results: Mapping[str, Mapping[str, Any]] | None = None, out: Path | None = None
               ) -> tuple[dict[str, ShiftResult], list[str]]:
     """The whole suite from the demo config: (results by set, report lines); writes the
     JSON and Markdown files under ``out`` (default ``cfg.out``)."""
-    node = OmegaConf.to_container(cfg.shift_suite, resolve=True)
-    sets = shift_sets_from_config(node)
+    sets, own_roots = suite_sets(cfg)
     out = Path(out or cfg.out)
-    all_roots = {**roots, **{s.name: Path(cfg.data_root) / "shift" / s.name for s in sets if s.reuse is None}}
-    reference, target = node.get("reference"), float(node.get("target_ratio", 0.9))
+    all_roots = {**roots, **own_roots}
+    reference, target = cfg.shift_suite.get("reference"), float(cfg.shift_suite.get("target_ratio", 0.9))
     common = list(cfg.generation.common_overrides)
     demo_sets = {name: list(cfg.generation[name].overrides) for name in roots if name in cfg.generation}
     results = evaluate_shift_sets(sets, all_roots, detector, threshold, float(cfg.candidate_threshold), common,

@@ -12,6 +12,7 @@ from omegaconf import OmegaConf
 from pipeline_helpers import CONF, run_or_skip_without_gl, single_thread  # noqa: F401
 
 from pipeline.demo import run
+from pipeline.stages import DONE_MARKER
 
 pytestmark = [pytest.mark.usefixtures("single_thread"), pytest.mark.slow, pytest.mark.gl]
 
@@ -61,6 +62,10 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
             assert sets["wide_frame"]["ratio_to_reference"] == pytest.approx(sets["wide_frame"]["f1@20px"] / reference)
             assert sets["wide_frame"]["pass"] == (sets["wide_frame"]["ratio_to_reference"] >= 0.9)
         assert "| not_yet_in_simgen |" in report and "not run:" in report
+        # the suite's sets are generated before training (its budget is what all generation left)
+        marker = out / "data" / "shift" / "in_distribution" / DONE_MARKER
+        assert marker.stat().st_mtime < (out / "train" / "last.pt").stat().st_mtime
+        assert "| shift-suite generation |" in report
 
         again = run(cfg)  # everything done: skips generation and training, re-reports
         assert again["f1@20px"] == summary["f1@20px"]
