@@ -238,10 +238,14 @@ def check_run_is_this_one(cfg: DictConfig, spec: RunSpec, train_root: Path) -> N
 def check_trained_on_this_set(spec: RunSpec, record: Path, train_root: Path) -> None:
     """Refuse a run trained on another set in the same folder (the demo's data regenerated
     by another simgen version or other settings): skipped as finished, it would be scored as
-    if this set had trained it. Runs recorded before sets were recorded are taken as they are."""
+    if this set had trained it. A run whose record predates the set records (before 24 Dec
+    2026) is refused too: nothing says which set trained it, and on 24 Dec such runs, trained
+    on simgen 2.5's set, would have been scored on 2.6's regenerated in their place."""
     stored = json.loads(record.read_text())
     if "train_set" not in stored:
-        return
+        raise InputError(f"{spec.run_dir} does not record the set it was trained on (it was made before runs "
+                         f"recorded it), so it may not be {train_root} as it is now; remove that directory to "
+                         "retrain it on this set, or pick another out=")
     now = generated_set_identity(train_root)
     if stored["train_set"] != now:
         was, is_ = (f"{x.get('generator_version')}, configs {x.get('configs_sha256')}" if x else "not made by the demo"

@@ -213,7 +213,7 @@ def test_reports_name_the_command_line_overrides_they_were_made_with():
 def test_a_run_trained_on_another_generation_of_its_set_is_refused(tmp_path):
     """The demo's data regenerated in the same folder (another simgen version): a finished
     run would be skipped and scored as this set's. Its record names the set it was trained
-    on, so it is refused, naming the run folder; a run recorded before sets were is taken."""
+    on, so it is refused, naming the run folder; so is a run recorded before sets were."""
     from pipeline.compare import RUN_OVERRIDES, RunSpec, check_trained_on_this_set
     from pipeline.stages import DONE_MARKER, generated_set_identity
 
@@ -230,5 +230,6 @@ def test_a_run_trained_on_another_generation_of_its_set_is_refused(tmp_path):
     (train_root / DONE_MARKER).write_text(json.dumps({**made, "generator_version": "simgen-2.6.0"}))
     with pytest.raises(InputError, match=r"cedirnet_seed0.*another.*simgen-2\.5\.0.*simgen-2\.6\.0"):
         check_trained_on_this_set(spec, record, train_root)
-    record.write_text(json.dumps({"overrides": []}))            # an older record: taken as it is
-    check_trained_on_this_set(spec, record, train_root)
+    record.write_text(json.dumps({"overrides": []}))            # an older record: no set to trust
+    with pytest.raises(InputError, match=r"cedirnet_seed0 does not record the set"):
+        check_trained_on_this_set(spec, record, train_root)
