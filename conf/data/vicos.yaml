@@ -21,6 +21,9 @@ train:
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
   crop: true               # short_side only: random size x size windows (a batch needs one shape)
   crop_size: null          # the window's side when smaller than size (null: size): detail of a large frame, step cost of a small one
+  # draw weights by tag, e.g. {configuration: {fold_1x: 2.0, fold_2x: 2.0}}: those samples twice as often
+  # (an epoch is then as many draws, with replacement; training.data.dataset.tag_weights). null: each once
+  sample_weights: null
   augmentation:
     _target_: training.data.PaperAugmentation
     blur_probability: 0.5

@@ -122,6 +122,50 @@ def test_sampler_shards_and_skips():
     assert len(ranks[0]) == 2
 
 
+def test_a_weighted_epoch_draws_in_proportion_and_resumes_exactly():
+    """Weights make an epoch num_samples draws with replacement: samples of weight 4 come
+    about 4x as often as those of weight 1, the draw is a function of (seed, epoch) alone, a
+    mid-epoch skip continues it, and the ranks split one draw."""
+    weights = [4.0] * 10 + [1.0] * 90
+    sampler = EpochSampler(100, shuffle=True, seed=3, weights=weights)
+    counts = np.zeros(100)
+    for epoch in range(20):
+        sampler.set_epoch(epoch)
+        counts += np.bincount([i for _, i in sampler], minlength=100)
+    assert counts.sum() == 2000
+    assert 3.0 < counts[:10].mean() / counts[10:].mean() < 5.3
+    sampler.set_epoch(7)
+    draw = [i for _, i in sampler]
+    again = EpochSampler(100, shuffle=True, seed=3, weights=weights)
+    again.set_epoch(7, skip=40)
+    assert [i for _, i in again] == draw[40:]
+    ranks = [EpochSampler(100, shuffle=True, seed=3, rank=r, world_size=2, weights=weights) for r in range(2)]
+    for r in ranks:
+        r.set_epoch(7)
+    assert [i for _, i in ranks[0]] == draw[0::2] and [i for _, i in ranks[1]] == draw[1::2]
+    with pytest.raises(ValueError, match="3 weights for 100 samples"):
+        EpochSampler(100, weights=[1.0, 2.0, 3.0])
+
+
+def test_sample_weights_by_tag_reach_the_training_loader(vicos_tree):
+    dataset = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb",
+                           sample_weights={"configuration": {"1": 3.0}, "clutter": {"yes": 2.0}})
+    expected = [(3.0 if s.tags["configuration"] == "1" else 1.0) * (2.0 if s.tags["clutter"] == "yes" else 1.0)
+                for s in dataset.samples]
+    assert dataset.sampling_weights == expected and max(expected) > 1.0
+    _, sampler = build_loader(dataset, batch_size=2, shuffle=True)
+    assert sampler.weights.tolist() == expected
+    _, ordered = build_loader(dataset, batch_size=2, shuffle=False)   # evaluation order ignores them
+    assert ordered.weights is None
+    assert TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb").sampling_weights is None
+    with pytest.raises(ValueError, match=r"sample_weights\.configuration\.1 must be a number >= 0"):
+        TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb",
+                     sample_weights={"configuration": {"1": -1.0}})
+    with pytest.raises(ValueError, match="every sample weight 0"):
+        TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb", sample_weights={"cloth": {
+            value: 0.0 for value in {s.tags["cloth"] for s in dataset.samples}}})
+
+
 def test_corrupt_image_names_the_file(vicos_tree):
     dataset = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb")
     dataset.samples[2].rgb_path.write_bytes(b"not a jpeg at all")

@@ -62,6 +62,27 @@ def file_stamp(path: Path) -> tuple[int, int]:
     return int(status.st_size), int(status.st_mtime_ns)
 
 
+def tag_weights(samples: Sequence[Sample], weights_by_tag: Mapping[str, Mapping[str, float]]) -> list[float]:
+    """Each sample's draw weight: the product, over the tags named, of its value's weight (1 for
+    a value not listed). Why by tag: the classes a detector fails on (a folded towel's fold ends
+    look like corners) can be shown more often without generating, or duplicating, data."""
+    for tag, by_value in weights_by_tag.items():
+        if not hasattr(by_value, "items"):
+            raise ValueError(f"data sample_weights.{tag} must map tag values to weights, got {by_value!r}")
+        for value, weight in by_value.items():
+            if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight >= 0:
+                raise ValueError(f"data sample_weights.{tag}.{value} must be a number >= 0, got {weight!r}")
+    weights = []
+    for sample in samples:
+        weight = 1.0
+        for tag, by_value in weights_by_tag.items():
+            weight *= float(by_value.get(str(sample.tags.get(tag)), 1.0))
+        weights.append(weight)
+    if not any(weight > 0 for weight in weights):
+        raise ValueError(f"data sample_weights {dict(weights_by_tag)} give every sample weight 0")
+    return weights
+
+
 class TowelDataset(Dataset):
     """Items for training and validation.
 
@@ -89,6 +110,11 @@ class TowelDataset(Dataset):
             A window smaller than the short side keeps the step cost of a small input while
             the frame keeps its detail: a towel a tenth of a 455x256 frame is 45 px wide, at
             short side 384 it is 68 px.
+        sample_weights: how often training draws each sample, by its tags: {tag: {value:
+            weight}}, e.g. {"configuration": {"fold_1x": 2.0, "fold_2x": 2.0}}; a sample's
+            weight is the product over the tags named (1 for a value not listed). None: every
+            sample once an epoch, shuffled. With weights an epoch is as many draws, with
+            replacement (training.data.sampler.EpochSampler).
         targets: the method's per-item target builder, (corners (N, 2), angles (N,),
             size = (width, height)) -> {name: tensor} (training.methods.Method.target_builder);
             None: CeDiRNet-3DoF's dense fields (training.targets.make_targets).
@@ -115,7 +141,8 @@ class TowelDataset(Dataset):
                  cache_dir: str | Path | None = None, limit: int | None = None, with_targets: bool = True,
                  geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute",
                  resize: str = "stretch", crop: bool = False, targets: Callable[..., dict[str, Any]] | None = None,
-                 crop_size: int | None = None) -> None:
+                 crop_size: int | None = None,
+                 sample_weights: Mapping[str, Mapping[str, float]] | None = None) -> None:
         self.resize = check_resize_mode(resize)
         if resize == "short_side":
             side = short_side_of(size)
@@ -152,6 +179,7 @@ class TowelDataset(Dataset):
             if missing is not None:
                 raise DatasetError(missing, "depth file not found (RGB-D input needs depth; use data channels=rgb "
                                             "for an RGB-only model)")
+        self.sampling_weights = tag_weights(self.samples, sample_weights) if sample_weights else None
         self._original_shapes: dict[int, tuple[int, int]] = {}
         self.cache: ResizedImageCache | None = None
         if cache_dir is not None:

@@ -31,7 +31,7 @@ def build_loader(dataset: TowelDataset, batch_size: int, shuffle: bool, seed: in
     the sampler runs in the main process and augmentation is keyed by (seed, epoch, index).
     """
     sampler = EpochSampler(len(dataset), shuffle=shuffle, seed=seed, rank=rank, world_size=world_size,
-                           drop_last=drop_last)
+                           drop_last=drop_last, weights=getattr(dataset, "sampling_weights", None) if shuffle else None)
     generator = torch.Generator()
     generator.manual_seed(seed)
     loader = DataLoader(dataset, batch_size=batch_size, sampler=sampler, num_workers=num_workers,

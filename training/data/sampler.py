@@ -8,7 +8,7 @@ the batches already consumed in the current epoch, for a mid-epoch resume.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 
 import torch
 from torch.utils.data import Sampler
@@ -18,13 +18,17 @@ class EpochSampler(Sampler):
     """Shuffled (or ordered) indices of one epoch for one rank, as (epoch, index) pairs.
 
     The permutation is a pure function of (seed, epoch): every rank computes the same one
-    and takes its own slice.
+    and takes its own slice. With ``weights`` an epoch is ``num_samples`` draws with
+    replacement in proportion to them, again a pure function of (seed, epoch).
     """
 
     def __init__(self, num_samples: int, shuffle: bool = True, seed: int = 0, rank: int = 0,
-                 world_size: int = 1, drop_last: bool = False) -> None:
+                 world_size: int = 1, drop_last: bool = False, weights: Sequence[float] | None = None) -> None:
         if num_samples <= 0:
             raise ValueError("EpochSampler needs at least one sample (is the dataset or its split empty?)")
+        if weights is not None and len(weights) != num_samples:
+            raise ValueError(f"EpochSampler got {len(weights)} weights for {num_samples} samples")
+        self.weights = torch.as_tensor(weights, dtype=torch.float64) if weights is not None else None
         self.num_samples = num_samples
         self.shuffle = shuffle
         self.seed = seed
@@ -47,7 +51,11 @@ class EpochSampler(Sampler):
         if self.shuffle:
             generator = torch.Generator()
             generator.manual_seed(self.seed * 1_000_003 + self.epoch)
-            order = torch.randperm(self.num_samples, generator=generator).tolist()
+            if self.weights is not None:  # as many draws as samples, with replacement, by weight
+                order = torch.multinomial(self.weights, self.num_samples, replacement=True,
+                                          generator=generator).tolist()
+            else:
+                order = torch.randperm(self.num_samples, generator=generator).tolist()
         else:
             order = list(range(self.num_samples))
         total = self.per_rank * self.world_size
