@@ -161,6 +161,12 @@ def test_sample_weights_by_tag_reach_the_training_loader(vicos_tree):
     with pytest.raises(ValueError, match=r"sample_weights\.configuration\.1 must be a number >= 0"):
         TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb",
                      sample_weights={"configuration": {"1": -1.0}})
+    by_int_key = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb",
+                              sample_weights={"configuration": {1: 3.0}})   # YAML's `1:` is an int
+    assert by_int_key.sampling_weights == [3.0 if s.tags["configuration"] == "1" else 1.0 for s in dataset.samples]
+    with pytest.warns(UserWarning, match=r"sample_weights\.configuration\.fold1x: no sample .* weighs nothing"):
+        TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb",
+                     sample_weights={"configuration": {"fold1x": 2.0}})
     with pytest.raises(ValueError, match="every sample weight 0"):
         TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb", sample_weights={"cloth": {
             value: 0.0 for value in {s.tags["cloth"] for s in dataset.samples}}})

@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -66,17 +67,25 @@ def tag_weights(samples: Sequence[Sample], weights_by_tag: Mapping[str, Mapping[
     """Each sample's draw weight: the product, over the tags named, of its value's weight (1 for
     a value not listed). Why by tag: the classes a detector fails on (a folded towel's fold ends
     look like corners) can be shown more often without generating, or duplicating, data."""
+    # Tag values are strings (ViCoS's configurations are "0".."9"); YAML reads `8:` as an int key.
+    table: dict[str, dict[str, float]] = {}
     for tag, by_value in weights_by_tag.items():
         if not hasattr(by_value, "items"):
             raise ValueError(f"data sample_weights.{tag} must map tag values to weights, got {by_value!r}")
+        present = {str(sample.tags.get(tag)) for sample in samples if tag in sample.tags}
         for value, weight in by_value.items():
             if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight >= 0:
                 raise ValueError(f"data sample_weights.{tag}.{value} must be a number >= 0, got {weight!r}")
+            if str(value) not in present:  # a typo weighs nothing: say so (a subset may lack a class, so no error)
+                warnings.warn(f"data sample_weights.{tag}.{value}: no sample of {samples[0].root if samples else '?'} "
+                              f"has {tag}={value}, so it weighs nothing (the samples' values: "
+                              f"{', '.join(sorted(present)) or 'none, no sample has the tag'})", stacklevel=2)
+        table[str(tag)] = {str(value): float(weight) for value, weight in by_value.items()}
     weights = []
     for sample in samples:
         weight = 1.0
-        for tag, by_value in weights_by_tag.items():
-            weight *= float(by_value.get(str(sample.tags.get(tag)), 1.0))
+        for tag, by_value in table.items():
+            weight *= by_value.get(str(sample.tags.get(tag)), 1.0)
         weights.append(weight)
     if not any(weight > 0 for weight in weights):
         raise ValueError(f"data sample_weights {dict(weights_by_tag)} give every sample weight 0")
