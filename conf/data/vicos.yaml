@@ -19,6 +19,7 @@ train:
   cache_dir: null
   limit: null
   geometric: null          # flips/transposition (not in the paper; see training.data.GeometricAugmentation)
+  scale: null              # a random zoom before the crop (not in the paper; training.data.ScaleAugmentation), needs crop
   crop: true               # short_side only: random size x size windows (a batch needs one shape)
   crop_size: null          # the window's side when smaller than size (null: size): detail of a large frame, step cost of a small one
   # draw weights by tag, e.g. {configuration: {fold_1x: 2.0, fold_2x: 2.0}}: those samples twice as often

@@ -230,6 +230,51 @@ def test_transposed_crop_without_corners_gives_tensors():
     assert torch.as_tensor(corners).shape == (0, 2) and torch.as_tensor(angles).shape == (0,)
 
 
+def test_scale_augmentation_moves_labels_with_the_pixels():
+    """Zoom in and out of an image with one bright 3x3 blob: the label lands on the blob's
+    centre, the angle is unchanged by an isotropic zoom, and a frame zoomed out below the
+    crop sits on a neutral canvas of the crop's size."""
+    from training.data import ScaleAugmentation
+
+    rgb = np.zeros((40, 60, 3), np.uint8)
+    rgb[19:22, 39:42] = 255  # blob centred on x=40, y=20
+    depth = np.full((40, 60), 0.25, np.float32)
+    corners, theta = np.array([[40.0, 20.0]]), np.array([0.7])
+    zoom = ScaleAugmentation((0.5, 2.0))
+    for scale, place in ((2.0, 0.0), (0.5, 0.3), (0.5, 1.0)):
+        out_rgb, out_depth, out_corners, out_theta = zoom.apply(
+            rgb, depth, corners, theta, {"scale": scale, "place_x": place, "place_y": place}, (32, 32))
+        assert out_rgb.shape[:2] == out_depth.shape
+        assert out_rgb.shape[0] >= 32 and out_rgb.shape[1] >= 32
+        bright = np.argwhere(out_rgb[..., 0] > 200)
+        np.testing.assert_allclose(out_corners[0], bright.mean(0)[::-1], atol=0.75)
+        np.testing.assert_allclose(out_theta, theta, atol=1e-2)   # rounding the sizes leaves ~1e-3 rad
+    # zoomed out to 30x20: a 32x32 canvas, the frame at the canvas's far corner for place 1.0
+    assert out_rgb.shape[:2] == (32, 32)
+    assert tuple(out_rgb[0, 0]) == ScaleAugmentation.MEAN_RGB and out_depth[0, 0] == pytest.approx(0.25)
+    assert tuple(out_rgb[31, 31]) == (0, 0, 0)
+
+
+def test_scale_augmentation_is_reproducible_and_needs_crops(vicos_tree):
+    from training.data import ScaleAugmentation
+
+    zoom = ScaleAugmentation((0.7, 1.4))
+    draws = [zoom.draw(sample_generator(0, 0, index, "scale"))["scale"] for index in range(200)]
+    assert min(draws) >= 0.7 and max(draws) <= 1.4 and min(draws) < 0.8 and max(draws) > 1.25
+    assert zoom.draw(sample_generator(0, 0, 3, "scale")) == zoom.draw(sample_generator(0, 0, 3, "scale"))
+    assert ScaleAugmentation((0.7, 1.4), probability=0.0).draw(sample_generator(0, 0, 3, "scale"))["scale"] == 1.0
+    dataset = TowelDataset(vicos_tree.root, split="all", size=32, channels="rgbd", resize="short_side", crop=True,
+                           scale=zoom, with_targets=True)
+    for index in range(len(dataset)):
+        item = dataset[(1, index)]
+        assert item["image"].shape == (4, 32, 32) and item["targets"]["direction"].shape[-2:] == (32, 32)
+        assert torch.equal(item["image"], dataset[(1, index)]["image"])   # a function of (seed, epoch, index)
+    with pytest.raises(ValueError, match="scale"):
+        TowelDataset(vicos_tree.root, split="all", size=32, channels="rgb", scale=zoom)   # stretch: no crops
+    with pytest.raises(ValueError, match="scale_range"):
+        ScaleAugmentation((1.4, 0.7))
+
+
 def test_hue_rotation_and_blur_behave():
     from training.data.augmentation import gaussian_blur, rotate_hue
 

@@ -78,6 +78,20 @@ def test_config_typos_are_named(shapes_root):
         run(cfg)
 
 
+def test_the_data_options_of_the_docs_compose(shapes_root, vicos_tree):
+    """docs/training.md's sample-weights and random-zoom overrides reach the training set."""
+    cfg = compose_config("train", ["experiment=cpu_demo", "model=tiny", f"synthetic_root={vicos_tree.root}",
+                                   "run_dir=unused", "data.train.cache_dir=null",
+                                   "data.train.scale={_target_:training.data.ScaleAugmentation,scale_range:[0.7,1.4]}",
+                                   "data.train.sample_weights={configuration:{1:2.0}}"])
+    train_set = instantiate(cfg.data.train)
+    assert train_set.scale.scale_range == (0.7, 1.4) and train_set.sampling_weights is not None
+    assert train_set[(0, 0)]["image"].shape[-2:] == (256, 256)
+    plain = compose_config("train", ["experiment=cpu_demo", f"synthetic_root={shapes_root}", "run_dir=unused",
+                                     "data.train.cache_dir=null"])
+    assert instantiate(plain.data.train).scale is None
+
+
 def test_channel_mismatch_is_explained(tmp_path, shapes_root):
     with pytest.raises(ValueError, match="in_channels"):
         make_trainer(tmp_path / "run", shapes_root, channels="rgb")

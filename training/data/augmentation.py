@@ -14,10 +14,14 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import torch
 from torchvision.transforms.v2 import functional as F
+
+from dataset_contract.angles import scale_angles
+from training.data.transforms import resize_depth, resize_rgb
 
 
 def sample_generator(seed: int, epoch: int, index: int, stream: str = "photometric") -> torch.Generator:
@@ -161,3 +165,67 @@ class GeometricAugmentation:
 
     def __call__(self, rgb, depth, corners, angles, generator: torch.Generator):
         return self.apply(rgb, depth, corners, angles, self.draw(generator))
+
+
+class ScaleAugmentation:
+    """A random zoom of the whole frame before the training crop, labels moved with it.
+
+    Not in the paper. simgen's towels span 8-70 % of the frame width, but a synthetic set of
+    a few hundred towels holds each towel at only the few scales its views happened to give,
+    and the CPU demo's detector misses most on small towels in wide frames. Zooming the
+    cached frame by a log-uniform factor adds scales for free, without simulating more
+    towels. A frame zoomed out below the crop is placed at a random spot on a neutral
+    canvas (the ImageNet mean colour, which the network sees as zero, and the frame's
+    median depth), so the crop still has its size; the canvas holds no corners.
+    """
+
+    #: ImageNet's mean colour in uint8: zero after the network's input normalisation.
+    MEAN_RGB = (124, 116, 104)
+
+    def __init__(self, scale_range: Sequence[float] = (0.7, 1.4), probability: float = 1.0) -> None:
+        low, high = (float(v) for v in scale_range)
+        if not 0.0 < low <= high:
+            raise ValueError(f"ScaleAugmentation scale_range must be 0 < low <= high, got {list(scale_range)}")
+        if not 0.0 <= float(probability) <= 1.0:
+            raise ValueError(f"ScaleAugmentation probability must be in [0, 1], got {probability!r}")
+        self.scale_range = (low, high)
+        self.probability = float(probability)
+
+    def draw(self, generator: torch.Generator) -> dict[str, float]:
+        u = torch.rand(4, generator=generator).tolist()
+        low, high = self.scale_range
+        scale = math.exp(math.log(low) + u[1] * (math.log(high) - math.log(low))) if u[0] < self.probability else 1.0
+        return {"scale": scale, "place_x": u[2], "place_y": u[3]}
+
+    def apply(self, rgb: np.ndarray, depth: np.ndarray | None, corners: np.ndarray, angles: np.ndarray,
+              params: dict[str, float], min_shape: tuple[int, int]):
+        """rgb (H, W, 3) uint8, depth (H, W) or None, corners (N, 2), angles (N,) -> the
+        zoomed frame, at least ``min_shape`` = (h, w) (the crop), and its labels."""
+        height, width = rgb.shape[:2]
+        corners = np.array(corners, dtype=np.float64).reshape(-1, 2)
+        angles = np.asarray(angles, dtype=np.float64).reshape(-1)
+        if params["scale"] != 1.0:
+            shape = (max(1, round(height * params["scale"])), max(1, round(width * params["scale"])))
+            sx, sy = shape[1] / width, shape[0] / height
+            rgb = resize_rgb(rgb, shape)
+            depth = None if depth is None else resize_depth(depth, shape)
+            corners = (corners + 0.5) * np.array([sx, sy]) - 0.5   # pixel centres at integers
+            angles = scale_angles(angles, sx, sy)
+            height, width = shape
+        canvas_h, canvas_w = max(height, min_shape[0]), max(width, min_shape[1])
+        if (canvas_h, canvas_w) != (height, width):
+            x0 = int(params["place_x"] * (canvas_w - width + 1 - 1e-9))
+            y0 = int(params["place_y"] * (canvas_h - height + 1 - 1e-9))
+            canvas = np.empty((canvas_h, canvas_w, 3), dtype=np.uint8)
+            canvas[:] = self.MEAN_RGB
+            canvas[y0:y0 + height, x0:x0 + width] = rgb
+            rgb = canvas
+            if depth is not None:
+                depth_canvas = np.full((canvas_h, canvas_w), float(np.median(depth)), dtype=np.float32)
+                depth_canvas[y0:y0 + height, x0:x0 + width] = depth
+                depth = depth_canvas
+            corners = corners + np.array([x0, y0], dtype=np.float64)
+        return rgb, depth, corners, angles
+
+    def __call__(self, rgb, depth, corners, angles, min_shape: tuple[int, int], generator: torch.Generator):
+        return self.apply(rgb, depth, corners, angles, self.draw(generator), min_shape)

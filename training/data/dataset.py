@@ -31,7 +31,7 @@ from dataset_contract.depth import CHANNEL_MODES, DEPTH_ENCODINGS
 from dataset_contract.reader import read_image_size
 from dataset_contract.split_config import load_split, split_from_config
 from dataset_contract.splits import Split
-from training.data.augmentation import GeometricAugmentation, PaperAugmentation, sample_generator
+from training.data.augmentation import GeometricAugmentation, PaperAugmentation, ScaleAugmentation, sample_generator
 from training.data.cache import ResizedImageCache, cache_fingerprint
 from training.data.transforms import (
     as_size,
@@ -119,6 +119,8 @@ class TowelDataset(Dataset):
             A window smaller than the short side keeps the step cost of a small input while
             the frame keeps its detail: a towel a tenth of a 455x256 frame is 45 px wide, at
             short side 384 it is 68 px.
+        scale: an optional random zoom of the frame before the crop (not in the paper;
+            training.data.ScaleAugmentation); needs ``crop``.
         sample_weights: how often training draws each sample, by its tags: {tag: {value:
             weight}}, e.g. {"configuration": {"fold_1x": 2.0, "fold_2x": 2.0}}; a sample's
             weight is the product over the tags named (1 for a value not listed). None: every
@@ -151,7 +153,8 @@ class TowelDataset(Dataset):
                  geometric: GeometricAugmentation | None = None, depth_encoding: str = "absolute",
                  resize: str = "stretch", crop: bool = False, targets: Callable[..., dict[str, Any]] | None = None,
                  crop_size: int | None = None,
-                 sample_weights: Mapping[str, Mapping[str, float]] | None = None) -> None:
+                 sample_weights: Mapping[str, Mapping[str, float]] | None = None,
+                 scale: ScaleAugmentation | None = None) -> None:
         self.resize = check_resize_mode(resize)
         if resize == "short_side":
             side = short_side_of(size)
@@ -162,6 +165,10 @@ class TowelDataset(Dataset):
             raise ValueError(f"data crop_size must be an int from 1 to the short side {short_side_of(size)} "
                              f"(None: the short side), got {crop_size!r}")
         self.crop_shape = (crop_size, crop_size) if crop_size is not None else size_to_shape(as_size(size))
+        if scale is not None and not self.crop:
+            raise ValueError("data scale (a random zoom) needs training crops (resize=short_side with crop=true): "
+                             "a zoomed whole frame would change the batch's shape")
+        self.scale = scale
         if channels not in CHANNEL_MODES:
             raise ValueError(f"data channels must be one of {sorted(CHANNEL_MODES)}, got {channels!r}")
         if depth_encoding not in DEPTH_ENCODINGS:
@@ -312,8 +319,11 @@ class TowelDataset(Dataset):
     def __getitem__(self, item: int | tuple[int, int]) -> dict[str, Any]:
         epoch, index = item if isinstance(item, tuple) else (0, item)
         rgb, depth, original = self.load_resized(index)
-        frame = (int(rgb.shape[0]), int(rgb.shape[1]))
         corners, angles = self.labels(index, original)
+        if self.scale is not None:
+            rgb, depth, corners, angles = self.scale(rgb, depth, corners, angles, self.crop_shape,
+                                                     sample_generator(self.seed, epoch, index, "scale"))
+        frame = (int(rgb.shape[0]), int(rgb.shape[1]))
         offset = (0, 0)
         if self.crop:
             crop_shape = self.crop_shape
