@@ -42,7 +42,11 @@ generation:
 # at 8 epochs with minutes to spare). amp=native: bf16 autocast where the CPU has bf16 units
 # (1.27x faster steps on a 2-core AMD EPYC, benchmarks/bench_precision.py), fp32 elsewhere. 24 Dec, on the same sets: 8 epochs
 # fp32 (2000 steps, 8.2 min) 58.1; 8 epochs bf16 (2000 steps, 7.2 min) 57.8; 16 epochs bf16 (4047 steps, 14.2 min) 60.3.
-train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=24]
+# Folded towels drawn twice as often (data.train.sample_weights; docs/training.md "Sample weights"):
+# 24 Dec, the demo's sets at a fixed 1500 steps, seeds 0 and 1: held-out F1@20 56.5 and 55.2 against
+# 56.3 and 53.2, fold_2x 42.3 and 32.3 against 31.9 and 27.2.
+train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.amp=native, trainer.epochs=24,
+                  "data.train.sample_weights={configuration:{fold_1x:2.0,fold_2x:2.0}}"]
 # The whole demo's wall-clock budget: training gets what this invocation's generation left (the
 # shift suite's sets are generated before training, with the others), less after_training_minutes
 # for the evaluation and the suite's scoring, at most cpu_demo's trainer.max_minutes (19) and at
