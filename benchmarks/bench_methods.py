@@ -148,8 +148,13 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     torch.manual_seed(0)
     model = instantiate(cfg.model).eval()
     method_obj = instantiate(cfg.method)
-    detector = GraspPointDetector(model, None, size=size, channels=str(cfg.data.channels), threshold=0.3,
-                                  resize=str(cfg.data.resize), depth_encoding="absolute", method=method_obj)
+    # CeDiRNet as GraspPointDetector.from_checkpoint builds it: from its localizer module, which the
+    # detector folds (training.models.batchnorm_folding); a baseline through its method.
+    localizer = getattr(method_obj, "localizer", None)
+    detector = GraspPointDetector(model, localizer, size=size, channels=str(cfg.data.channels), threshold=0.3,
+                                  resize=str(cfg.data.resize), depth_encoding="absolute",
+                                  peak_options=getattr(method_obj, "peak_options", None) or None,
+                                  method=None if localizer is not None else method_obj)
     rng = np.random.default_rng(0)
     rgb = rng.integers(0, 255, (*frame, 3), dtype=np.uint8)
     depth = rng.uniform(600, 1200, frame).astype(np.float32) if detector.channels == "rgbd" else None
@@ -162,9 +167,12 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     bare_fn = (lambda: model(method_obj._padded(prepared))) if method == "faster_rcnn" else (lambda: model(x))
     full_fn = lambda: detector.predict(rgb, depth)  # noqa: E731
     # CeDiRNet's network is two: DenseRegNet and LocNet, exported together as one ONNX graph
-    # (training.export_onnx); its second ratio is against that graph's forward.
-    localizer = getattr(method_obj, "localizer", None)
-    graph_fn = (lambda: localizer(model(x)["direction"].float())) if localizer is not None else None
+    # (training.export_onnx, from the detector's own localizer); its second ratio is against
+    # that graph's forward.
+    def network_graph() -> torch.Tensor:
+        return detector.localizer(model(x)["direction"].float().contiguous(memory_format=torch.channels_last))
+
+    graph_fn = network_graph if localizer is not None else None
     timed = [(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
     with torch.no_grad():
         for fn, _ in timed * 2:  # warm-up

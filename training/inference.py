@@ -38,6 +38,7 @@ from training.data.transforms import (
     to_input_tensor,
     unpad,
 )
+from training.models.batchnorm_folding import fold_batch_norms
 
 #: Peak-detection settings of the paper (REFERENCE.md section 3).
 DEFAULT_PEAKS: dict[str, Any] = {"window": 11, "border": 5, "blur_sigma": 1.0}
@@ -128,7 +129,10 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
     if channels_last:
         padded = padded.contiguous(memory_format=torch.channels_last)
     outputs = model(padded)
-    heatmap = localizer(outputs["direction"].float())
+    direction = outputs["direction"].float()
+    if channels_last:  # LocNet's convolutions: 1.6x faster on CPU in NHWC (its weights may stay NCHW)
+        direction = direction.contiguous(memory_format=torch.channels_last)
+    heatmap = localizer(direction)
     return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 
@@ -245,7 +249,8 @@ class GraspPointDetector:
         self.device = torch.device(device)
         # NHWC: 1.4x faster for the CPU demo model, 1.05x for ConvNeXt-B at 768 (this CPU).
         self.model = model.to(self.device, memory_format=torch.channels_last).eval() if model is not None else None
-        self.localizer = localizer.to(self.device).eval() if localizer is not None else None
+        # a folded copy: the caller's module is left as it is (training.models.batchnorm_folding)
+        self.localizer = fold_batch_norms(localizer).to(self.device) if localizer is not None else None
         self.resize = check_resize_mode(resize)
         self.size = as_size(short_side_of(size) if resize == "short_side" else size)
         self.channels = channels

@@ -176,3 +176,42 @@ def test_distance_gate_errors_name_the_setting():
         build_localizer("voting", distance_gate=4.0, gate_window=4)
     with pytest.raises(ValueError, match=r"full direction output \(B, 3, H, W\)"):
         build_localizer("voting", distance_gate=4.0)(torch.zeros(1, 2, 16, 16))
+
+
+def test_folding_batch_norms_keeps_locnet_and_leaves_the_original():
+    """The detector runs a copy of its localizer with every BatchNorm merged into the
+    convolution before it (transposed ones included): the heatmap is the same to float
+    rounding, the caller's module keeps its BatchNorms, and no BatchNorm is left."""
+    from torch import nn
+
+    from training.inference import GraspPointDetector, run_network
+    from training.localization.locnet import LocNet
+    from training.models import build_dense_regnet
+    from training.models.batchnorm_folding import fold_batch_norms
+
+    torch.manual_seed(0)
+    locnet = LocNet()
+    for module in locnet.modules():  # running statistics far from the identity, as after training
+        if isinstance(module, nn.BatchNorm2d):
+            module.running_mean.uniform_(-0.5, 0.5)
+            module.running_var.uniform_(0.5, 2.0)
+            module.weight.data.uniform_(0.5, 1.5)
+            module.bias.data.uniform_(-0.2, 0.2)
+    gate = DistanceGate(locnet.eval(), strength=4.0)
+    folded = fold_batch_norms(gate)
+    assert not any(isinstance(m, nn.BatchNorm2d) for m in folded.modules())
+    assert sum(isinstance(m, nn.BatchNorm2d) for m in gate.modules()) == 12
+    field = torch.randn(2, 3, 40, 56)
+    with torch.no_grad():
+        expected = gate(field)
+        torch.testing.assert_close(folded(field), expected, atol=1e-5, rtol=1e-4)
+        torch.testing.assert_close(folded(field.contiguous(memory_format=torch.channels_last)), expected,
+                                   atol=1e-5, rtol=1e-4)
+    model = build_dense_regnet("test_convnext", in_channels=3, pyramid_channels=32, segmentation_channels=32).eval()
+    detector = GraspPointDetector(model, gate, size=64, channels="rgb")
+    assert detector.localizer is not gate and sum(isinstance(m, nn.BatchNorm2d) for m in gate.modules()) == 12
+    image = torch.rand(1, 3, 64, 96)
+    with torch.no_grad():
+        _, heatmap = run_network(model, gate, image)
+        _, detector_heatmap = detector.forward(image)
+    torch.testing.assert_close(detector_heatmap, heatmap, atol=1e-5, rtol=1e-4)
