@@ -170,7 +170,7 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     # (training.export_onnx, from the detector's own localizer); its second ratio is against
     # that graph's forward.
     def network_graph() -> torch.Tensor:
-        return detector.localizer(model(x)["direction"].float().contiguous(memory_format=torch.channels_last))
+        return detector.localizer(model(x)["direction"].float())
 
     graph_fn = network_graph if localizer is not None else None
     timed = [(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])

@@ -129,10 +129,7 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
     if channels_last:
         padded = padded.contiguous(memory_format=torch.channels_last)
     outputs = model(padded)
-    direction = outputs["direction"].float()
-    if channels_last:  # LocNet's convolutions: 1.6x faster on CPU in NHWC (its weights may stay NCHW)
-        direction = direction.contiguous(memory_format=torch.channels_last)
-    heatmap = localizer(direction)
+    heatmap = localizer(outputs["direction"].float())   # NHWC like the input: LocNet is ~1.6x faster so
     return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 

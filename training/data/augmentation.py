@@ -21,7 +21,7 @@ import torch
 from torchvision.transforms.v2 import functional as F
 
 from dataset_contract.angles import scale_angles
-from training.data.transforms import resize_depth, resize_rgb
+from training.data.transforms import points_to_network, resize_depth, resize_rgb
 
 
 def sample_generator(seed: int, epoch: int, index: int, stream: str = "photometric") -> torch.Generator:
@@ -206,11 +206,9 @@ class ScaleAugmentation:
         angles = np.asarray(angles, dtype=np.float64).reshape(-1)
         if params["scale"] != 1.0:
             shape = (max(1, round(height * params["scale"])), max(1, round(width * params["scale"])))
-            sx, sy = shape[1] / width, shape[0] / height
-            rgb = resize_rgb(rgb, shape)
-            depth = None if depth is None else resize_depth(depth, shape)
-            corners = (corners + 0.5) * np.array([sx, sy]) - 0.5   # pixel centres at integers
-            angles = scale_angles(angles, sx, sy)
+            rgb, depth = resize_rgb(rgb, shape), None if depth is None else resize_depth(depth, shape)
+            corners = points_to_network(corners, (height, width), shape)   # the resize's pixel-centre rule
+            angles = scale_angles(angles, shape[1] / width, shape[0] / height)
             height, width = shape
         canvas_h, canvas_w = max(height, min_shape[0]), max(width, min_shape[1])
         if (canvas_h, canvas_w) != (height, width):

@@ -138,7 +138,8 @@ class TowelDataset(Dataset):
         angles         (N,) float32        radians, ViCoS convention, in the resized image
         index          int; key str
         original_shape (height, width) of the source image (an array shape)
-        network_shape  (height, width) of the whole resized frame the item was cut from
+        network_shape  (height, width) of the whole resized frame the item was cut from (with
+                       ``scale``, of the zoomed frame, which maps to no original image)
         crop_offset    (x0, y0) of the item in that frame ((0, 0) without a crop)
 
     An item pixel (x, y) is frame pixel (x + x0, y + y0); the frame maps to the original

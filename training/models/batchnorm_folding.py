@@ -2,10 +2,10 @@
 
 A frozen network's BatchNorm is an affine map per channel, so it can be merged into the
 weights and bias of the convolution that feeds it. For LocNet, which runs on the full
-direction field of every frame, the eight BatchNorms were about a quarter of its CPU time
-(24 Dec 2026, 480x256, one thread): folded, and with its input in channels_last, LocNet
-took 16 ms instead of 49 (benchmarks/bench_methods.py measures the detector with it).
-The outputs agree to float rounding (about 1e-6).
+direction field of every frame, its twelve BatchNorms were about a quarter of its CPU time
+(24 Dec 2026, 480x256, one thread, the field in channels_last as DenseRegNet returns it):
+folded, LocNet with the distance gate took 17.7 ms instead of 24.6 (timed in one process,
+interleaved). The outputs agree to float rounding (about 1e-6).
 """
 
 from __future__ import annotations
