@@ -22,7 +22,8 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
     method's resolution (455x256 for short side 256), each repetition timing the sides
     back to back; the figure is the median of the repetitions' ratios. Target: <= 1.15. For CeDiRNet the
     network is DenseRegNet + LocNet (one ONNX graph); the ratio against that graph is
-    printed as well, since LocNet is a learned part of the model rather than decoding.
+    printed as well, since LocNet is a learned part of the model rather than decoding. The
+    ``cedirnet_lite`` row is CeDiRNet with the lite LocNet (``localizer=locnet_lite``).
 
     HF_HUB_OFFLINE=1 .venv/bin/python benchmarks/bench_methods.py [--quick] [--methods heatmap,centernet]
 """
@@ -43,7 +44,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_training import _save_cost, make_dataset, median_time  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("cedirnet", "heatmap", "centernet", "faster_rcnn")
+METHODS = ("cedirnet", "cedirnet_lite", "heatmap", "centernet", "faster_rcnn")
+#: rows that are a method with other config groups; a localizer only decodes, so such a row
+#: has no training-step figure of its own (the step never runs the localizer)
+VARIANTS = {"cedirnet_lite": ("cedirnet", ("localizer=locnet_lite",))}
 MODELS = {"cedirnet": "mobilenetv2", "heatmap": "heatmap_mobilenetv2", "centernet": "centernet_mobilenetv2",
           "faster_rcnn": "faster_rcnn_mobilenetv2", "detr": "detr_mobilenetv2",  # --methods detr,deformable_detr
           "deformable_detr": "deformable_detr_mobilenetv2"}  # (transformers, the "detr" extra)
@@ -53,6 +57,8 @@ def compose_method(method: str, channels: str, root: Path, run_dir: Path, size: 
     """The method's training config as ``make compare`` builds it (random init: timing only)."""
     from hydra import compose, initialize_config_dir
 
+    method, variant = VARIANTS.get(method, (method, ()))
+    extra = (*variant, *extra)
     channels = "rgb" if method in ("faster_rcnn", "detr", "deformable_detr") else channels
     overrides = ["experiment=cpu_demo", f"method={method}", f"model={MODELS[method]}", "model.pretrained=false",
                  f"model.in_channels={3 if channels == 'rgb' else 4}", f"data.channels={channels}",
@@ -224,7 +230,7 @@ def main() -> None:
                             size=2 * args.size)
         for method in methods:
             row = {"method": method}
-            if not args.skip_training:
+            if not args.skip_training and method not in VARIANTS:
                 t = bench_training(method, root, workdir, steps, rounds, args.size, args.batch, args.workers,
                                    args.channels)
                 row["train"] = t["ratio"]

@@ -8,7 +8,10 @@
 3. Pick the detection threshold on training images (never on the test set), evaluate on
    the held-out set with the evaluation package (whole frames), and write
    runs/demo/report.md with the metrics table, the breakdowns (by ViCoS configuration
-   class and by simgen tag), the PR curve and an overlay gallery.
+   class and by simgen tag), the PR curve and an overlay gallery; write
+   runs/demo/detector.pt, the trained weights with that threshold stored, which
+   ``training.predict`` and ``GraspPointDetector.from_checkpoint`` read as they are (the
+   training checkpoint's threshold is the config's guess, not the calibrated one).
 4. Run the shift suite (pipeline.shift_suite): held-out sets that each move one axis
    away from the training distribution, with their F1 as a ratio of in-distribution F1.
    Its sets are generated with the others, before training, so the training budget is
@@ -48,10 +51,13 @@ from pipeline.stages import (
     detector_dataset_args,
     evaluate_split,
     generate,
+    release_state,
     with_command_line_overrides,
 )
 
 DEMO_COMMAND = "`make demo` (= `python -m pipeline.demo`; Hydra overrides as in conf/demo.yaml)"
+#: The demo's detector file under ``out``: its weights with the threshold picked on training images.
+DETECTOR_FILE = "detector.pt"
 
 
 def generate_sets(cfg: DictConfig) -> tuple[Path, Path, float]:
@@ -165,6 +171,9 @@ def format_report(sections: dict[str, Any]) -> str:
               f"time, model `{sections['model']}`, input {sections['channels']} at {sections['train_size']} "
               f"(resize `{sections['resize']}`).", "",
               f"Command: {sections.get('command', DEMO_COMMAND)}.", ""]
+    if sections.get("detector") is not None:
+        lines += [f"Detector: `{sections['detector']}`, these weights with the threshold above stored "
+                  f"(`python -m training.predict checkpoint={sections['detector']} input=PHOTOS`).", ""]
     return "\n".join(lines)
 
 
@@ -233,7 +242,7 @@ class TrainedRun(NamedTuple):
 def run(cfg: DictConfig) -> dict[str, Any]:
     trained = train(cfg)
     return evaluate_checkpoint(cfg, trained.checkpoint, Path(cfg.out), trained.train_root, trained.test_root,
-                               trained.timings, trained.start)
+                               trained.timings, trained.start, detector_out=Path(cfg.out) / DETECTOR_FILE)
 
 
 def train(cfg: DictConfig) -> TrainedRun:
@@ -291,10 +300,12 @@ def training_minutes(cfg: DictConfig, configured: float | None, spent_minutes: f
 
 
 def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root: Path, test_root: Path,
-                        timings: dict[str, float] | None = None, start: float | None = None) -> dict[str, Any]:
+                        timings: dict[str, float] | None = None, start: float | None = None,
+                        detector_out: Path | None = None) -> dict[str, Any]:
     """Calibrate, evaluate and report one checkpoint into ``out`` (report.md, results.json,
     the PR curve, the gallery, the shift suite); returns the summary. The demo runs it on
-    its trained run, a detector release on the file it ships."""
+    its trained run, a detector release on the file it ships. ``detector_out``: also write
+    the checkpoint's weights there (float32) with the calibrated threshold stored."""
     from evaluation.evaluator import json_safe
     from evaluation.overlays import write_gallery
     from evaluation.plots import plot_pr_curve
@@ -311,6 +322,11 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
     state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
     candidate = float(cfg.candidate_threshold)
     threshold, train_results = calibrate_threshold(detector, train_root, int(cfg.calibration_images), candidate)
+    if detector_out is not None:
+        from training.checkpoint import save_checkpoint
+
+        save_checkpoint(detector_out, release_state(state, threshold, {"name": "demo", "source": str(checkpoint)},
+                                                    half=False))
     test_set = TowelDataset(test_root, split="all", with_targets=False, **detector_dataset_args(detector))
     native, predictions = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, None, candidate)
     paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate,
@@ -343,6 +359,7 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
         "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,
         "command": with_command_line_overrides(cfg.get("report_command") or DEMO_COMMAND),
+        "detector": detector_out,
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],

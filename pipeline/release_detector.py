@@ -31,26 +31,7 @@ from dataset_contract.cli import InputError, reports, run_app
 from dataset_contract.io import atomic_write_json
 from dataset_contract.resources import config_path
 from pipeline.demo import TrainedRun, evaluate_checkpoint, train
-
-#: Checkpoint entries a shipped detector keeps: enough to rebuild, preprocess and decode.
-KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "elapsed_seconds", "finished")
-
-
-def release_state(state: dict[str, Any], threshold: float, release: dict[str, Any]) -> dict[str, Any]:
-    """A training checkpoint cut to the weights and what inference needs, with ``threshold``
-    as the run's peak threshold (what ``from_checkpoint`` uses when none is given). Floating
-    weights are rounded to float16, which halves the file; integer buffers stay exact."""
-    config = json.loads(json.dumps(state.get("config") or {}))
-    config.setdefault("trainer", {})["peak_threshold"] = float(threshold)
-    kept = {key: state[key] for key in KEPT_KEYS if key in state}
-    kept["model"] = {name: half_precision(value) for name, value in state["model"].items()}
-    return {**kept, "config": config, "release": {**release, "weights": "float16"}}
-
-
-def half_precision(value: Any) -> Any:
-    import torch
-
-    return value.half() if isinstance(value, torch.Tensor) and value.is_floating_point() else value
+from pipeline.stages import release_state
 
 
 def configuration_f1(results: dict[str, Any], tau: str = "20px") -> dict[str, Any]:

@@ -94,6 +94,31 @@ def generated_set_identity(root: Path) -> dict[str, Any] | None:
     return recorded
 
 
+#: Checkpoint entries a detector file keeps: enough to rebuild, preprocess and decode.
+KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "elapsed_seconds", "finished")
+
+
+def release_state(state: dict[str, Any], threshold: float, release: dict[str, Any],
+                  half: bool = True) -> dict[str, Any]:
+    """A training checkpoint cut to the weights and what inference needs, with ``threshold``
+    as the run's peak threshold (what ``from_checkpoint`` and ``training.predict`` use when
+    none is given). ``half`` rounds floating weights to float16, which halves a shipped
+    file; integer buffers stay exact. The demo keeps float32, so its detector file scores
+    exactly what its report says."""
+    config = json.loads(json.dumps(state.get("config") or {}))
+    config.setdefault("trainer", {})["peak_threshold"] = float(threshold)
+    kept = {key: state[key] for key in KEPT_KEYS if key in state}
+    if half:
+        kept["model"] = {name: half_precision(value) for name, value in state["model"].items()}
+    return {**kept, "config": config, "release": {**release, "weights": "float16" if half else "float32"}}
+
+
+def half_precision(value: Any) -> Any:
+    import torch
+
+    return value.half() if isinstance(value, torch.Tensor) and value.is_floating_point() else value
+
+
 def detector_dataset_args(detector: Any) -> dict[str, Any]:
     """TowelDataset arguments that reproduce a detector's preprocessing (size, resize,
     channels, depth encoding), so datasets are read as the checkpoint was trained."""

@@ -72,7 +72,7 @@ class Detections:
 
 
 def build_localizer_module(localizer: str | nn.Module | None, checkpoint: str | None = None) -> nn.Module:
-    """A localizer from its kind ("locnet", "voting"), or pass a module through."""
+    """A localizer from its kind (training.localization.LOCALIZER_KINDS), or pass a module through."""
     if isinstance(localizer, nn.Module):
         return localizer.eval()
     from training.localization import build_localizer
@@ -272,7 +272,8 @@ class GraspPointDetector:
         """Load a training checkpoint (weights_only=True).
 
         ``localizer``: None uses the one the model was trained with (the run config's
-        localizer node), else "locnet", "voting" or a module. ``threshold``: None uses the
+        localizer node); a kind ("locnet", "locnet_lite", "voting") replaces the node's kind
+        and keeps its distance gate; a module is used as it is. ``threshold``: None uses the
         run's validation peak threshold. ``backend="onnx"`` runs ``onnx_path`` (default:
         the checkpoint path with .onnx) with onnxruntime.
         """
@@ -325,11 +326,20 @@ class GraspPointDetector:
 
     @staticmethod
     def _localizer(localizer: str | nn.Module | None, checkpoint: str | None, config: dict[str, Any]) -> nn.Module:
-        if localizer is None and isinstance(config.get("localizer"), dict):
-            from hydra.utils import instantiate
+        """The run's localizer node, with ``localizer`` (a kind) and ``checkpoint`` swapped in
+        when given: a kind changes what turns the field into a heatmap, not the run's distance
+        gate, whose strength was picked for the regressor's own distance channel."""
+        node = config.get("localizer")
+        if isinstance(localizer, nn.Module) or not (isinstance(node, dict) and "_target_" in node):
+            return build_localizer_module(localizer, checkpoint)
+        from hydra.utils import instantiate
 
-            return instantiate(config["localizer"]).eval()
-        return build_localizer_module(localizer, checkpoint)
+        swaps = {key: value for key, value in (("kind", localizer), ("checkpoint", checkpoint)) if value is not None}
+        if swaps and not str(node["_target_"]).endswith("build_localizer"):
+            return build_localizer_module(localizer, checkpoint)  # a node this code cannot edit
+        if localizer is not None:
+            swaps["checkpoint"] = checkpoint  # a new kind does not inherit the old kind's weights
+        return instantiate({**node, **swaps}).eval()
 
     def network_shape(self, original_shape: tuple[int, int]) -> tuple[int, int]:
         """Array shape (height, width) the network sees a frame of array shape

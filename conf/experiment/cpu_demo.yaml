@@ -45,6 +45,10 @@ trainer:
   # minutes (it still ends at a learning rate of 0) instead of being cut at step ~1600.
   fit_to_budget: true
   eval_size: null
-  peak_threshold: 0.15   # gated scores are lower than LocNet's ~1 (the demo calibrates its own; 0.14 there)
+  # The default threshold of a run's checkpoints (and its validation). Strength 8 scores are far
+  # below LocNet's ~1: the demo's calibrations on training images picked 0.004-0.011 (0.15, set
+  # for strength 4, found 2 % of the corners of 24 Dec's demo model); the demo stores its own
+  # threshold in runs/demo/detector.pt.
+  peak_threshold: 0.006
   checkpoint_every_steps: 200
   image_log_every_steps: 200

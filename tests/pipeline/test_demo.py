@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from pipeline_helpers import CONF, run_or_skip_without_gl, single_thread  # noqa: F401
@@ -48,6 +49,15 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
         assert set(results) == {"test (native)", "test (short side 768)", "train (native)"}
         assert results["test (short side 768)"]["meta"]["eval_resize"] == "short_side"
         assert 0.0 <= summary["f1@20px"] <= 1.0
+        # the detector file carries the threshold the demo picked, so predict needs no flag
+        from training.inference import GraspPointDetector
+
+        detector = GraspPointDetector.from_checkpoint(out / "detector.pt")
+        assert detector.threshold == pytest.approx(summary["threshold"])
+        assert f"checkpoint={out / 'detector.pt'}" in report
+        trained, shipped = (torch.load(path, weights_only=True)["model"] for path in
+                            (out / "train" / "last.pt", out / "detector.pt"))
+        assert all(torch.equal(trained[name], shipped[name]) for name in trained)
 
         suite = json.loads((out / "shift_suite.json").read_text())
         sets = suite["sets"]

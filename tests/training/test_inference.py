@@ -25,7 +25,7 @@ def checkpoint(tmp_path_factory):
     return one_step_checkpoint(tmp_path_factory.mktemp("inference"))
 
 
-@pytest.mark.parametrize("kind", ["voting", "locnet"])
+@pytest.mark.parametrize("kind", ["voting", "locnet", "locnet_lite"])
 def test_perfect_fields_decode_to_the_original_corners(kind):
     """Ground-truth fields at the network size (64x96) decode, after mapping back, to the
     labels of the 1080x1920 original: the resize and its inverse agree."""
@@ -293,3 +293,25 @@ def test_checkpoints_store_the_size_as_width_height_and_old_ones_load_as_before(
     assert checkpoint_input_size({"size": 256}) == 256
     with pytest.raises(CheckpointError, match="size_order"):
         checkpoint_input_size({"size": [96, 48], "size_order": "height_width"})
+
+
+def test_a_localizer_kind_replaces_the_runs_localizer_and_keeps_its_distance_gate(tmp_path, checkpoint):
+    """The demo's runs gate LocNet with DenseRegNet's distance channel: asking for another
+    kind (the lite LocNet, voting) swaps what makes the heatmap, not the gate."""
+    from training.localization import DistanceGate, LocNet, VotingLocalizer
+
+    state = torch.load(checkpoint, weights_only=True)
+    state["config"]["localizer"] = {"_target_": "training.localization.build_localizer", "kind": "locnet",
+                                    "checkpoint": None, "distance_gate": 8.0, "gate_free_px": 2.0, "gate_window": 9}
+    gated = tmp_path / "gated.pt"
+    torch.save(state, gated)
+    inner = {}
+    for kind in (None, "locnet_lite", "voting"):
+        localizer = GraspPointDetector.from_checkpoint(gated, localizer=kind).localizer
+        assert isinstance(localizer, DistanceGate) and localizer.strength == 8.0
+        inner[kind] = localizer.localizer
+    assert isinstance(inner[None], LocNet) and inner[None].output_stride == 1
+    assert isinstance(inner["locnet_lite"], LocNet) and inner["locnet_lite"].output_stride == 2
+    assert isinstance(inner["voting"], VotingLocalizer)
+    plain = VotingLocalizer()
+    assert isinstance(GraspPointDetector.from_checkpoint(gated, localizer=plain).localizer, VotingLocalizer)

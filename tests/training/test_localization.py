@@ -94,16 +94,11 @@ def test_build_localizer_errors():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["voting", "locnet", "gated voting"])
+@pytest.mark.parametrize("kind", ["voting", "locnet", "locnet_lite", "gated voting"])
 def test_localizer_and_peak_map_export_to_onnx_and_match(kind, tmp_path):
     import warnings
 
     ort = pytest.importorskip("onnxruntime")
-    if kind == "locnet":
-        from training.localization import DEFAULT_LOCNET_CHECKPOINT
-
-        if not DEFAULT_LOCNET_CHECKPOINT.is_file():
-            pytest.skip("assets/locnet_v1.pt not trained yet")
 
     class Dense(torch.nn.Module):
         def __init__(self, localizer):

@@ -9,7 +9,7 @@ import pytest
 import torch
 from pipeline_helpers import make_trainer, one_step_checkpoint, single_thread  # noqa: F401
 
-from pipeline.release_detector import release_state
+from pipeline.stages import release_state
 from training.checkpoint import load_checkpoint, save_checkpoint
 from training.inference import GraspPointDetector
 from training.predict import InputImage, pretrained_name

@@ -15,8 +15,12 @@ from training.localization.voting import VotingLocalizer
 
 #: The LocNet checkpoint shipped with the package (assets/locnet_v1.pt).
 DEFAULT_LOCNET_CHECKPOINT = asset_path("locnet_v1.pt")
+#: The lite LocNet shipped with the package (conf/locnet_lite.yaml; decoder stops at stride 2).
+DEFAULT_LOCNET_LITE_CHECKPOINT = asset_path("locnet_lite_v1.pt")
 LOCNET_CHECKPOINT_FORMAT = "towelgrasp.locnet/1"
-LOCALIZER_KINDS = ("locnet", "voting")
+#: kind -> the shipped checkpoint it loads when none is given
+SHIPPED_LOCNETS = {"locnet": DEFAULT_LOCNET_CHECKPOINT, "locnet_lite": DEFAULT_LOCNET_LITE_CHECKPOINT}
+LOCALIZER_KINDS = (*SHIPPED_LOCNETS, "voting")
 
 
 def load_locnet(checkpoint: str | Path) -> LocNet:
@@ -44,8 +48,10 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
     """A frozen localizer mapping a direction field (B, 2 or 3, H, W) to a heatmap (B, 1, H, W).
 
     Args:
-        kind: "locnet" (learned; loads ``checkpoint`` or the shipped assets/locnet_v1.pt)
-            or "voting" (training-free, see training.localization.voting).
+        kind: "locnet" (learned; loads ``checkpoint`` or the shipped assets/locnet_v1.pt),
+            "locnet_lite" (the same, shipped assets/locnet_lite_v1.pt: about 2.5x faster on
+            a CPU, docs/model.md "Localizers") or "voting" (training-free, see
+            training.localization.voting).
         checkpoint: LocNet checkpoint path; None means the shipped one.
         voting_radius: vote radius in pixels for kind "voting".
         distance_gate: > 0 wraps the localizer in a DistanceGate of this strength (it then
@@ -58,8 +64,8 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
         DenseRegNet trains, as in the paper). Heatmap scales differ: LocNet's peaks are
         about 1, voting's at most 1; pick the peak threshold per kind.
     """
-    if kind == "locnet":
-        model: nn.Module = load_locnet(checkpoint if checkpoint is not None else DEFAULT_LOCNET_CHECKPOINT)
+    if kind in SHIPPED_LOCNETS:
+        model: nn.Module = load_locnet(checkpoint if checkpoint is not None else SHIPPED_LOCNETS[kind])
     elif kind == "voting":
         if checkpoint is not None:
             raise ValueError("localizer kind 'voting' takes no checkpoint")
@@ -77,6 +83,7 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
 
 __all__ = [
     "DEFAULT_LOCNET_CHECKPOINT",
+    "DEFAULT_LOCNET_LITE_CHECKPOINT",
     "DistanceGate",
     "LOCALIZER_KINDS",
     "LOCNET_STRIDE",
