@@ -6,7 +6,7 @@ defaults:
 
 checkpoint: ???
 out: null                  # default: the checkpoint path with .onnx
-localizer_kind: null       # null: the localizer the run was trained with; else locnet | voting
+localizer_kind: null       # null: the localizer the run was trained with; else locnet | locnet_lite | voting (keeps its gate)
 localizer_checkpoint: null
 opset: 17
 hydra:

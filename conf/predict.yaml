@@ -11,7 +11,7 @@ split: null                # for a dataset input: a conf/split name (test, novel
 device: cpu
 backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)
 onnx_path: null
-localizer_kind: null       # null: the localizer the run was trained with; locnet | voting
+localizer_kind: null       # null: the localizer the run was trained with; locnet | locnet_lite | voting (keeps its gate)
 threshold: null            # null: the run's validation threshold
 # 3-D grasps (docs/grasps3d.md) from each image's depth: null (off), a conf/camera preset
 # (realsense, kinect_v2, zed2; rescaled to the image when it is a resized view), a JSON/YAML

@@ -9,7 +9,7 @@ port: 8080                 # 1-65535
 device: cpu
 backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)
 onnx_path: null
-localizer_kind: null       # null: the localizer the run was trained with; locnet | voting
+localizer_kind: null       # null: the localizer the run was trained with; locnet | locnet_lite | voting (keeps its gate)
 threshold: null            # null: the run's validation threshold
 intrinsics: null           # the camera selected at first: a conf/camera preset (realsense, kinect_v2, zed2)
 title: towelgrasp

@@ -6,7 +6,7 @@ header: |-
   height and width in multiples of 32) for onnxruntime deployment; peaks and angles stay in
   Python (GraspPointDetector backend="onnx"). Config: conf/export_onnx.yaml.
 
-  Usage: python -m training.export_onnx checkpoint=FILE [out=FILE.onnx] [localizer_kind=locnet|voting] [opset=17]
+  Usage: python -m training.export_onnx checkpoint=FILE [out=FILE.onnx] [localizer_kind=locnet|locnet_lite|voting] [opset=17]
 
   Example:
     python -m training.export_onnx checkpoint=runs/finetune_vicos/best.pt
