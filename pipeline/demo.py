@@ -172,7 +172,9 @@ def format_report(sections: dict[str, Any]) -> str:
               f"(resize `{sections['resize']}`).", "",
               f"Command: {sections.get('command', DEMO_COMMAND)}.", ""]
     if sections.get("detector") is not None:
-        lines += [f"Detector: `{sections['detector']}`, these weights with the threshold above stored "
+        others = "".join(f"; with `localizer_kind={kind}` its own, {value:.3f}, picked the same way"
+                         for kind, value in sections.get("kind_thresholds", {}).items())
+        lines += [f"Detector: `{sections['detector']}`, these weights with the threshold above stored{others} "
                   f"(`python -m training.predict checkpoint={sections['detector']} input=PHOTOS`).", ""]
     return "\n".join(lines)
 
@@ -299,6 +301,27 @@ def training_minutes(cfg: DictConfig, configured: float | None, spent_minutes: f
     return minutes
 
 
+def other_kind_thresholds(cfg: DictConfig, checkpoint: Path, state: dict[str, Any],
+                          train_root: Path) -> dict[str, float]:
+    """Thresholds picked on training images for the shipped LocNets the run was not decoded
+    with (its gate kept), so ``localizer_kind=`` on the demo's detector file needs no
+    threshold of its own: the lite LocNet's best is about twice locnet_v1's at the gate's
+    strength 8, and at locnet_v1's it loses 1.6 points."""
+    from training.inference import GraspPointDetector
+    from training.localization import SHIPPED_LOCNETS
+
+    node = (state.get("config") or {}).get("localizer") or {}
+    if node.get("kind") not in SHIPPED_LOCNETS:
+        return {}
+    thresholds = {}
+    for kind in SHIPPED_LOCNETS:
+        if kind != node["kind"]:
+            detector = GraspPointDetector.from_checkpoint(checkpoint, localizer=kind)
+            thresholds[kind], _ = calibrate_threshold(detector, train_root, int(cfg.calibration_images),
+                                                      float(cfg.candidate_threshold))
+    return thresholds
+
+
 def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root: Path, test_root: Path,
                         timings: dict[str, float] | None = None, start: float | None = None,
                         detector_out: Path | None = None) -> dict[str, Any]:
@@ -322,11 +345,13 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
     state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
     candidate = float(cfg.candidate_threshold)
     threshold, train_results = calibrate_threshold(detector, train_root, int(cfg.calibration_images), candidate)
+    kind_thresholds: dict[str, float] = {}
     if detector_out is not None:
         from training.checkpoint import save_checkpoint
 
+        kind_thresholds = other_kind_thresholds(cfg, checkpoint, state, train_root)
         save_checkpoint(detector_out, release_state(state, threshold, {"name": "demo", "source": str(checkpoint)},
-                                                    half=False))
+                                                    half=False, kind_thresholds=kind_thresholds))
     test_set = TowelDataset(test_root, split="all", with_targets=False, **detector_dataset_args(detector))
     native, predictions = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, None, candidate)
     paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate,
@@ -359,7 +384,7 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
         "train_size": "x".join(str(v) for v in detector.size),
         "report_tags": list(cfg.get("report_tags") or []), "shift_lines": shift_lines,
         "command": with_command_line_overrides(cfg.get("report_command") or DEMO_COMMAND),
-        "detector": detector_out,
+        "detector": detector_out, "kind_thresholds": kind_thresholds,
     }
     atomic_write_bytes(out / "report.md", format_report(sections).encode())
     summary = {"f1@20px": native["metrics"]["f1@20px"], "f1@20px_768": paper_scale["metrics"]["f1@20px"],

@@ -274,7 +274,8 @@ class GraspPointDetector:
         ``localizer``: None uses the one the model was trained with (the run config's
         localizer node); a kind ("locnet", "locnet_lite", "voting") replaces the node's kind
         and keeps its distance gate; a module is used as it is. ``threshold``: None uses the
-        run's validation peak threshold. ``backend="onnx"`` runs ``onnx_path`` (default:
+        run's peak threshold, or the one stored for the kind given (``trainer.kind_thresholds``,
+        which the demo's detector file holds). ``backend="onnx"`` runs ``onnx_path`` (default:
         the checkpoint path with .onnx) with onnxruntime.
         """
         if backend not in ("torch", "onnx"):
@@ -287,7 +288,10 @@ class GraspPointDetector:
         method = cls._baseline_method(config)
         localizer_module = cls._localizer(localizer, localizer_checkpoint, config) if method is None else None
         if threshold is None:
-            threshold = float((config.get("trainer") or {}).get("peak_threshold", 0.1))
+            trainer = config.get("trainer") or {}
+            by_kind = trainer.get("kind_thresholds") or {}
+            threshold = float(by_kind[localizer] if isinstance(localizer, str) and localizer in by_kind
+                              else trainer.get("peak_threshold", 0.1))
         runner = None
         if backend == "onnx":
             runner = OnnxDenseRegNet(onnx_path or Path(path).with_suffix(".onnx"))

@@ -55,6 +55,13 @@ def test_demo_runs_end_to_end_and_resumes(tmp_path):
         detector = GraspPointDetector.from_checkpoint(out / "detector.pt")
         assert detector.threshold == pytest.approx(summary["threshold"])
         assert f"checkpoint={out / 'detector.pt'}" in report
+        # the other shipped LocNet gets a threshold of its own, picked the same way
+        stored = torch.load(out / "detector.pt", weights_only=True)["config"]["trainer"]["kind_thresholds"]
+        assert set(stored) == {"locnet_lite"} and "`localizer_kind=locnet_lite`" in report
+        lite = GraspPointDetector.from_checkpoint(out / "detector.pt", localizer="locnet_lite")
+        assert lite.threshold == pytest.approx(stored["locnet_lite"])
+        assert GraspPointDetector.from_checkpoint(out / "detector.pt", localizer="voting").threshold == \
+            pytest.approx(summary["threshold"])  # no threshold of its own: the run's
         trained, shipped = (torch.load(path, weights_only=True)["model"] for path in
                             (out / "train" / "last.pt", out / "detector.pt"))
         assert all(torch.equal(trained[name], shipped[name]) for name in trained)

@@ -87,6 +87,7 @@ __all__ = [
     "DistanceGate",
     "LOCALIZER_KINDS",
     "LOCNET_STRIDE",
+    "SHIPPED_LOCNETS",
     "LocNet",
     "VotingLocalizer",
     "blur",
