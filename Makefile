@@ -12,7 +12,7 @@ STANDIN ?= data/standin
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: setup system-deps test lint wheel-check demo detectors compare train-locnet bench reproduce-table2 reproduce-table3 reproduce-table4 standin clean-venv
+.PHONY: setup system-deps test lint wheel-check demo detectors compare train-locnet train-locnet-lite bench reproduce-table2 reproduce-table3 reproduce-table4 standin clean-venv
 
 setup: system-deps $(STAMP)
 
@@ -57,6 +57,9 @@ compare: setup
 
 train-locnet: setup
 	$(PY) -m training.localization.locnet_train
+
+train-locnet-lite: setup
+	$(PY) -m training.localization.locnet_train --config-name locnet_lite
 
 bench: setup
 	@for script in benchmarks/bench_*.py; do echo "== $$script"; $(PY) $$script || exit 1; done
