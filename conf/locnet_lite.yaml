@@ -1,5 +1,5 @@
 # LocNet lite: the paper's LocNet with a decoder that stops at half resolution and narrower
-# context and decoder widths, about 2.5x faster on a CPU (training/localization/locnet.py).
+# context and decoder widths, about 2.2x faster on a CPU (training/localization/locnet.py).
 #   python -m training.localization.locnet_train --config-name locnet_lite
 # The shipped assets/locnet_lite_v1.pt was made with these settings (assets/locnet_lite_v1.json).
 defaults:

@@ -129,7 +129,7 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
     if channels_last:
         padded = padded.contiguous(memory_format=torch.channels_last)
     outputs = model(padded)
-    heatmap = localizer(outputs["direction"].float())   # NHWC like the input: LocNet is ~1.6x faster so
+    heatmap = localizer(outputs["direction"].float())   # NHWC like the input, LocNet's fastest layout here
     return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
 
 
@@ -338,11 +338,12 @@ class GraspPointDetector:
             return build_localizer_module(localizer, checkpoint)
         from hydra.utils import instantiate
 
-        swaps = {key: value for key, value in (("kind", localizer), ("checkpoint", checkpoint)) if value is not None}
-        if swaps and not str(node["_target_"]).endswith("build_localizer"):
+        if localizer is None and checkpoint is None:
+            return instantiate(node).eval()
+        if not str(node["_target_"]).endswith("build_localizer"):
             return build_localizer_module(localizer, checkpoint)  # a node this code cannot edit
-        if localizer is not None:
-            swaps["checkpoint"] = checkpoint  # a new kind does not inherit the old kind's weights
+        # a new kind does not inherit the old kind's weights: its checkpoint is the one given, or its own
+        swaps = {"checkpoint": checkpoint, **({"kind": localizer} if localizer is not None else {})}
         return instantiate({**node, **swaps}).eval()
 
     def network_shape(self, original_shape: tuple[int, int]) -> tuple[int, int]:

@@ -49,7 +49,7 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
 
     Args:
         kind: "locnet" (learned; loads ``checkpoint`` or the shipped assets/locnet_v1.pt),
-            "locnet_lite" (the same, shipped assets/locnet_lite_v1.pt: about 2.5x faster on
+            "locnet_lite" (the same, shipped assets/locnet_lite_v1.pt: about 2.2x faster on
             a CPU, docs/model.md "Localizers") or "voting" (training-free, see
             training.localization.voting).
         checkpoint: LocNet checkpoint path; None means the shipped one.

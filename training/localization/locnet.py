@@ -7,8 +7,9 @@ Conv3x3+BN+ReLU down to 1/16, four parallel dilated Conv3x3 (dilations 1, 4, 8, 
 concatenated, four stride-2 ConvTranspose5x5+BN+ReLU back up, Conv3x3 to one channel.
 About 0.2 M parameters.
 
-``output_stride=2`` is the lite variant (assets/locnet_lite_v1.pt): the decoder stops at half
-resolution and the one-channel logits are interpolated back up. At full resolution the last
+``output_stride=2`` makes the lite variant (assets/locnet_lite_v1.pt, with narrower widths
+and ``unit_input``): the decoder stops at half resolution and the one-channel logits are
+interpolated back up. At full resolution the last
 ConvTranspose and the output Conv3x3 cost over half of LocNet's time on a CPU (16 channels
 at every pixel, memory-bound), while a corner's 5-pixel target blob is still resolved at
 half resolution. Measured in docs/model.md ("Localizers").
