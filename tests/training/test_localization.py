@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from training.localization import DistanceGate, VotingLocalizer, build_localizer, detect_peaks, peak_map, read_angles
+from training.localization.peaks import gaussian_kernel1d
 from training.targets import make_targets
 
 
@@ -39,6 +40,44 @@ def test_plateau_gives_one_peak_and_batch_items_are_independent():
     assert len(results) == 2
     assert results[0][0].shape == (1, 2)
     assert results[1][0].shape == (0, 2) and results[1][1].shape == (0,)
+
+
+def _reference_peaks(heatmap, threshold, window, border, sigma):
+    """The paper's decoding written the plain way: conv2d blur, max_pool2d, a border mask."""
+    kernel = gaussian_kernel1d(sigma) if sigma > 0 else None
+    smooth = torch.relu(heatmap)
+    if kernel is not None:
+        radius = kernel.numel() // 2
+        smooth = torch.nn.functional.conv2d(smooth, kernel.view(1, 1, 1, -1), padding=(0, radius))
+        smooth = torch.nn.functional.conv2d(smooth, kernel.view(1, 1, -1, 1), padding=(radius, 0))
+    local_max = torch.nn.functional.max_pool2d(smooth, window, 1, window // 2)
+    peaks = (smooth >= local_max) & (smooth > 0)
+    height, width = smooth.shape[-2:]
+    inside = torch.zeros_like(peaks)
+    inside[..., border:height - border, border:width - border] = True
+    return smooth, peaks & inside, peaks & inside & (smooth >= threshold)
+
+
+@pytest.mark.parametrize("shape,window,border,sigma", [((2, 1, 37, 53), 11, 5, 1.0), ((1, 1, 20, 31), 3, 0, 0.0),
+                                                        ((1, 1, 9, 12), 5, 4, 2.0), ((1, 1, 8, 8), 3, 4, 1.0),
+                                                        ((1, 1, 6, 30), 7, 5, 1.0)])
+def test_peak_map_and_detect_peaks_match_the_plain_reference(shape, window, border, sigma):
+    torch.manual_seed(0)
+    heatmap = torch.rand(shape) ** 4 - 0.05   # negatives, many small maxima
+    heatmap[..., 2:4, 2:4] = 0.7              # a plateau (blur off) near the border
+    smooth, mask = peak_map(heatmap, window, border, sigma)
+    ref_smooth, ref_mask, ref_detected = _reference_peaks(heatmap, 0.3, window, border, sigma)
+    assert torch.allclose(smooth, ref_smooth, atol=1e-6)
+    assert mask.shape == heatmap.shape and torch.equal(mask > 0, ref_mask)
+    for item, (points, scores) in enumerate(detect_peaks(heatmap, 0.3, window, border, sigma)):
+        rows, cols = torch.nonzero(ref_detected[item, 0], as_tuple=True)
+        kept = {(int(x), int(y)) for x, y in points.tolist()}
+        assert kept <= set(zip(cols.tolist(), rows.tolist()))
+        values = ref_smooth[item, 0]
+        for x, y in zip(cols.tolist(), rows.tolist()):   # a dropped one is a plateau twin of a kept one
+            assert (x, y) in kept or any(max(abs(kx - x), abs(ky - y)) <= window // 2 and values[ky, kx] == values[y, x]
+                                         for kx, ky in kept)
+        assert torch.all(scores[:-1] >= scores[1:])
 
 
 class _PeakMap(torch.nn.Module):

@@ -35,6 +35,18 @@ def _conv_bn_relu(in_channels: int, out_channels: int, dilation: int = 1, stride
     )
 
 
+def unit_vectors(field: torch.Tensor) -> torch.Tensor:
+    """(B, C, H, W) vectors scaled to unit length along C; zero ("no field") stays zero.
+
+    F.normalize's result up to rounding, in per-channel elementwise steps: its reduction over
+    the two channels of an NHWC field cost 1.3-2.7 ms at 480x256 on this CPU, more than some
+    of LocNet's convolutions."""
+    squared = field[:, 0:1] * field[:, 0:1]
+    for channel in range(1, field.shape[1]):
+        squared = squared.addcmul_(field[:, channel:channel + 1], field[:, channel:channel + 1])
+    return field * squared.clamp_min_(1e-24).rsqrt_()
+
+
 def upsample_logits(logits: torch.Tensor, factor: int) -> torch.Tensor:
     """(B, 1, h, w) logits at stride ``factor`` -> (B, 1, factor*h, factor*w).
 
@@ -44,9 +56,12 @@ def upsample_logits(logits: torch.Tensor, factor: int) -> torch.Tensor:
     grid) and repeats the last row and column for the remaining factor - 1 pixels; the
     usual half-pixel convention would shift every corner by (factor - 1) / 2 pixels."""
     height, width = logits.shape[-2:]
-    grid = (factor * (height - 1) + 1, factor * (width - 1) + 1)
-    upsampled = F.interpolate(logits, size=grid, mode="bilinear", align_corners=True)
-    return F.pad(upsampled, (0, factor - 1, 0, factor - 1), mode="replicate")
+    # replicating one low-resolution row and column first is the same and a factor**2 cheaper:
+    # output pixels past factor*(h-1) fall between the last pixel and its copy
+    padded = F.pad(logits, (0, 1, 0, 1), mode="replicate")
+    grid = (factor * height + 1, factor * width + 1)
+    upsampled = F.interpolate(padded, size=grid, mode="bilinear", align_corners=True)
+    return upsampled[..., : factor * height, : factor * width]
 
 
 def _deconv_bn_relu(in_channels: int, out_channels: int) -> nn.Sequential:
@@ -117,7 +132,7 @@ class LocNet(nn.Module):
                              f"got {tuple(direction.shape)}")
         x = direction[:, : self.in_channels]
         if self.unit_input:
-            x = F.normalize(x, dim=1)  # zero ("no field") stays zero
+            x = unit_vectors(x)
         height, width = x.shape[-2:]
         pad_h = (-height) % LOCNET_STRIDE
         pad_w = (-width) % LOCNET_STRIDE

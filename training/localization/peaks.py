@@ -24,13 +24,27 @@ def gaussian_kernel1d(sigma: float, dtype: torch.dtype = torch.float32,
 
 
 def blur(heatmap: torch.Tensor, sigma: float) -> torch.Tensor:
-    """Separable Gaussian blur of (B, 1, H, W) with zero padding; sigma <= 0 returns the input."""
+    """Separable Gaussian blur of (B, 1, H, W) with zero padding; sigma <= 0 returns the input.
+
+    Each 1-D pass is a weighted sum of 2 r + 1 shifted views rather than a convolution: a
+    one-channel conv2d with a 1 x 7 kernel is a poor fit for the CPU kernels (1.9 ms on a
+    256x455 map here, against 0.8 ms for the sums, same values); it traces to ONNX alike."""
     if sigma <= 0:
         return heatmap
-    kernel = gaussian_kernel1d(sigma, heatmap.dtype, heatmap.device)
-    radius = kernel.numel() // 2
-    heatmap = F.conv2d(heatmap, kernel.view(1, 1, 1, -1), padding=(0, radius))
-    return F.conv2d(heatmap, kernel.view(1, 1, -1, 1), padding=(radius, 0))
+    kernel = gaussian_kernel1d(sigma, heatmap.dtype, heatmap.device).tolist()
+    return _weighted_shifts(_weighted_shifts(heatmap, kernel, -1), kernel, -2)
+
+
+def _weighted_shifts(values: torch.Tensor, kernel: list[float], dim: int) -> torch.Tensor:
+    """sum_i kernel[i] * values shifted by i - r along ``dim`` (-1 or -2), zero-padded: the
+    correlation with ``kernel`` (symmetric here, so also the convolution)."""
+    radius = len(kernel) // 2
+    padded = F.pad(values, (radius, radius, 0, 0) if dim == -1 else (0, 0, radius, radius))
+    length = values.shape[dim]
+    out = padded.narrow(dim, 0, length) * kernel[0]
+    for offset in range(1, len(kernel)):
+        out.add_(padded.narrow(dim, offset, length), alpha=kernel[offset])
+    return out
 
 
 def window_max(heatmap: torch.Tensor, window: int) -> torch.Tensor:
@@ -68,20 +82,29 @@ def peak_map(heatmap: torch.Tensor, window: int = 11, border: int = 5,
     A pixel is a peak when it equals the maximum of its ``window`` x ``window``
     neighbourhood, is positive, and lies at least ``border`` pixels inside the image.
     """
+    smooth, inner_peaks = _smooth_and_inner_peaks(heatmap, window, border, blur_sigma)
+    if inner_peaks.numel() == 0:   # the border covers the whole map
+        return smooth, torch.zeros_like(smooth)
+    return smooth, F.pad(inner_peaks.to(smooth.dtype), (border, border, border, border))
+
+
+def _smooth_and_inner_peaks(heatmap: torch.Tensor, window: int, border: int,
+                            blur_sigma: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """(smoothed heatmap (B, 1, H, W), boolean peak mask of its part ``border`` pixels
+    inside the edges (B, 1, H - 2 border, W - 2 border)): the maximum test runs only where a
+    peak may be, and needs no border mask."""
     if heatmap.dim() != 4 or heatmap.shape[1] != 1:
         raise ValueError(f"peak detection expects a heatmap (B, 1, H, W), got {tuple(heatmap.shape)}")
     if window < 1 or window % 2 == 0:
         raise ValueError(f"peak window must be a positive odd number of pixels, got {window}")
+    border = max(int(border), 0)
     smooth = blur(F.relu(heatmap), blur_sigma)
-    local_max = window_max(smooth, window)
-    is_peak = (smooth >= local_max) & (smooth > 0)
-    if border > 0:
-        height, width = smooth.shape[-2:]
-        rows = torch.arange(height, device=smooth.device)
-        cols = torch.arange(width, device=smooth.device)
-        inside = ((rows >= border) & (rows < height - border))[:, None] & ((cols >= border) & (cols < width - border))
-        is_peak = is_peak & inside
-    return smooth, is_peak.to(smooth.dtype)
+    height, width = smooth.shape[-2:]
+    inner_h, inner_w = max(height - 2 * border, 0), max(width - 2 * border, 0)
+    inner = smooth.narrow(-2, min(border, height), inner_h).narrow(-1, min(border, width), inner_w)
+    local_max = window_max(smooth, window).narrow(-2, min(border, height), inner_h).narrow(-1, min(border, width),
+                                                                                        inner_w)
+    return smooth, (inner >= local_max) & (inner > 0)
 
 
 def detect_peaks(heatmap: torch.Tensor, threshold: float, window: int = 11, border: int = 5,
@@ -100,13 +123,15 @@ def detect_peaks(heatmap: torch.Tensor, threshold: float, window: int = 11, bord
         highest first. Of a plateau of equal maxima only the first pixel in row-major
         order is kept.
     """
-    smooth, is_peak = peak_map(heatmap, window, border, blur_sigma)
+    smooth, inner_peaks = _smooth_and_inner_peaks(heatmap, window, border, blur_sigma)
+    border = max(int(border), 0)
     results = []
-    for image_smooth, image_peak in zip(smooth[:, 0], is_peak[:, 0]):
-        rows, cols = torch.nonzero((image_peak > 0) & (image_smooth >= threshold), as_tuple=True)
-        scores = image_smooth[rows, cols]
+    for image_smooth, image_peaks in zip(smooth[:, 0], inner_peaks[:, 0]):
+        inner_smooth = image_smooth[border:border + image_peaks.shape[0], border:border + image_peaks.shape[1]]
+        rows, cols = torch.nonzero(image_peaks & (inner_smooth >= threshold), as_tuple=True)
+        scores = inner_smooth[rows, cols]
         order = torch.argsort(scores, descending=True, stable=True)
-        points = torch.stack([cols[order], rows[order]], dim=1).to(heatmap.dtype)
+        points = (torch.stack([cols[order], rows[order]], dim=1) + border).to(heatmap.dtype)
         scores = scores[order]
         points, scores = _drop_plateau_duplicates(points, scores, window)
         results.append((points, scores))
