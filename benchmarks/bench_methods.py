@@ -24,6 +24,9 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
     network is DenseRegNet + LocNet (one ONNX graph); the ratio against that graph is
     printed as well, since LocNet is a learned part of the model rather than decoding. The
     ``cedirnet_lite`` row is CeDiRNet with the lite LocNet (``localizer=locnet_lite``).
+    CeDiRNet's detector runs DenseRegNet with its BatchNorms folded; its bare forward is
+    that same folded network, and the fold's gain over the network as trained is printed
+    on its own line.
 
     HF_HUB_OFFLINE=1 .venv/bin/python benchmarks/bench_methods.py [--quick] [--methods heatmap,centernet]
 """
@@ -168,8 +171,13 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     # (padded to the network stride, in the detector's channels_last layout).
     # Faster R-CNN: its own input, the frame padded by half a box (torchvision's transform,
     # RPN, box head and NMS are all inside the model).
+    # CeDiRNet's detector runs DenseRegNet with its BatchNorms folded (training.models.batchnorm_folding):
+    # the bare forward is that network, so the ratio is the pipeline's overhead alone; the fold's own
+    # gain is printed against the network as trained.
     prepared = detector.preprocess(rgb, depth)
     x = pad_to_multiple(prepared).contiguous(memory_format=torch.channels_last)
+    trained = model
+    model = detector.model
     bare_fn = (lambda: model(method_obj._padded(prepared))) if method == "faster_rcnn" else (lambda: model(x))
     full_fn = lambda: detector.predict(rgb, depth)  # noqa: E731
     # CeDiRNet's network is two: DenseRegNet and LocNet, exported together as one ONNX graph
@@ -179,7 +187,9 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
         return detector.localizer(model(x)["direction"].float())
 
     graph_fn = network_graph if localizer is not None else None
-    timed = [(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
+    folded = model is not trained
+    timed = ([(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
+             + ([(lambda: trained(x), [])] if folded else []))
     with torch.no_grad():
         for fn, _ in timed * 2:  # warm-up
             fn()
@@ -197,6 +207,9 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     if graph_fn is not None:
         result["graph_forward_s"] = statistics.median(timed[2][1])
         result["ratio_graph"] = statistics.median(f / g for f, g in zip(full, timed[2][1]))
+    if folded:
+        result["trained_forward_s"] = statistics.median(timed[-1][1])
+        result["ratio_folded"] = statistics.median(b / t for b, t in zip(timed[0][1], timed[-1][1]))
     return result
 
 
@@ -250,6 +263,10 @@ def main() -> None:
                     row["infer_graph"] = r["ratio_graph"]
                     print(f"{method:>12s} infer: network graph (DenseRegNet + LocNet, as exported to ONNX) "
                           f"{1000 * r['graph_forward_s']:7.1f} ms -> {row['infer_graph']:.3f}x", flush=True)
+                if "ratio_folded" in r:
+                    print(f"{method:>12s} infer: DenseRegNet as trained (BatchNorms unfolded) "
+                          f"{1000 * r['trained_forward_s']:7.1f} ms; the detector's folded copy runs at "
+                          f"{r['ratio_folded']:.3f}x its time", flush=True)
             rows.append(row)
     print("\n| method | training step / bare step (<= 1.10) | full-HD inference / bare forward (<= 1.15) | "
           "full-HD inference / exported network graph |")
