@@ -38,11 +38,12 @@ from training.data.transforms import (
     to_input_tensor,
     unpad,
 )
+from training.methods import CeDiRNetMethod, Method
+from training.methods.cedirnet import DEFAULT_PEAKS, decode_outputs, run_network
 from training.models.batchnorm_folding import fold_batch_norms
 
-#: Peak-detection settings of the paper (REFERENCE.md section 3).
-DEFAULT_PEAKS: dict[str, Any] = {"window": 11, "border": 5, "blur_sigma": 1.0}
-
+__all__ = ["DEFAULT_PEAKS", "Detections", "GraspPointDetector", "OnnxDenseRegNet", "build_localizer_module",
+           "decode_outputs", "evaluate_model", "folded_regnet", "predict_dataset", "run_network", "to_original"]
 
 @dataclass
 class Detections:
@@ -80,28 +81,6 @@ def build_localizer_module(localizer: str | nn.Module | None, checkpoint: str | 
     return build_localizer(kind=localizer or "locnet", checkpoint=checkpoint).eval()
 
 
-def decode_outputs(outputs: dict[str, torch.Tensor], heatmap: torch.Tensor, threshold: float,
-                   peak_options: dict[str, Any] | None = None
-                   ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
-    """Per image of a batch: (points (K, 2), scores (K,), angles (K,) or None) in NETWORK pixels.
-
-    ``heatmap`` (B, 1, H, W); ``outputs["orientation"]`` (B, 2, H, W) when predicted."""
-    from training.localization import detect_peaks, read_angles
-
-    options = {**DEFAULT_PEAKS, **(peak_options or {})}
-    peaks = detect_peaks(heatmap.float(), threshold, **options)
-    angles_list: list[Any] = [None] * len(peaks)
-    if "orientation" in outputs:
-        angles_list = read_angles(outputs["orientation"].float(), [torch.as_tensor(p) for p, _ in peaks])
-    decoded = []
-    for (points, scores), angles in zip(peaks, angles_list):
-        points_np = torch.as_tensor(points).detach().cpu().numpy().astype(np.float64).reshape(-1, 2)
-        scores_np = torch.as_tensor(scores).detach().cpu().numpy().astype(np.float64).reshape(-1)
-        angles_np = None if angles is None else torch.as_tensor(angles).detach().cpu().numpy().astype(np.float64)
-        decoded.append((points_np, scores_np, angles_np))
-    return decoded
-
-
 def to_original(points: np.ndarray, scores: np.ndarray, angles: np.ndarray | None, network_shape: tuple[int, int],
                 original_shape: tuple[int, int], offset: tuple[int, int] = (0, 0)) -> Detections:
     """Map one image's decoded peaks to the original image.
@@ -116,28 +95,9 @@ def to_original(points: np.ndarray, scores: np.ndarray, angles: np.ndarray | Non
                       image_size=shape_to_size(original_shape))
 
 
-def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
-                channels_last: bool = True) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
-    """(B, C, H, W) input of any H, W -> (DenseRegNet outputs, heatmap (B, 1, H, W)).
-
-    The input is padded to a multiple of the network stride, the model and the localizer
-    run on the padded frame, and every output is cropped back to (H, W). This is exactly
-    what the exported ONNX graph computes when given the padded input, so the torch and
-    ONNX backends agree on every frame size."""
-    height, width = image.shape[-2:]
-    padded = pad_to_multiple(image)
-    if channels_last:
-        padded = padded.contiguous(memory_format=torch.channels_last)
-    outputs = model(padded)
-    heatmap = localizer(outputs["direction"].float())   # NHWC like the input, LocNet's fastest layout here
-    return {k: unpad(v, (height, width)) for k, v in outputs.items()}, unpad(heatmap, (height, width))
-
-
 def as_method(method: Any, peak_options: dict[str, Any] | None = None) -> Any:
     """A training.methods.Method as it is, or a CeDiRNet localizer module wrapped in
     :class:`training.methods.CeDiRNetMethod` (the callers that predate methods pass one)."""
-    from training.methods import CeDiRNetMethod, Method
-
     return method if isinstance(method, Method) else CeDiRNetMethod(method, peak_options)
 
 

@@ -1,9 +1,14 @@
 """Models: CeDiRNet-3DoF's DenseRegNet (docs/model.md) and the Table IV baselines' networks
 (docs/baselines.md)."""
 
-from training.models.dense_regnet import ENCODER_VARIANTS, DenseRegNet, build_dense_regnet
+from training.models.dense_regnet import DenseRegNet, build_dense_regnet
 from training.models.detr import DETR_VARIANTS, CornerDetr, build_detr
-from training.models.encoder import ModelConfigError, extend_stem_with_zero_channels, offline_weights_path
+from training.models.encoder import (
+    ENCODER_VARIANTS,
+    ModelConfigError,
+    extend_stem_with_zero_channels,
+    offline_weights_path,
+)
 from training.models.faster_rcnn import FASTER_RCNN_VARIANTS, build_faster_rcnn
 from training.models.keypoint_net import KEYPOINT_VARIANTS, KeypointNet, build_keypoint_net
 

@@ -240,7 +240,7 @@ def build_dense_regnet(encoder: str = "convnext_base", in_channels: int = 4, pre
     """Build DenseRegNet; the ``_target_`` of every conf/model/*.yaml.
 
     Args:
-        encoder: timm model name; tested ones are the keys of :data:`ENCODER_VARIANTS`.
+        encoder: timm model name; tested ones: `training.models.encoder.ENCODER_VARIANTS`.
         in_channels: 3 for RGB, 4 for RGB-D (depth as 4th channel, early fusion).
         pretrained: False, True (timm hub download) or "offline" (mobilenetv2_100 only,
             torchvision's file, dataset_contract.offline_weights). With pretrained weights the
@@ -258,19 +258,3 @@ def build_dense_regnet(encoder: str = "convnext_base", in_channels: int = 4, pre
     return _create_dense_regnet(encoder, in_channels, pretrained, separate_heads, predict_angle,
                                 pyramid_channels, segmentation_channels, dropout, freeze_encoder_norm)
 
-
-# ----------------------------------------------------------------------------- variants (plain data)
-
-#: Encoders we test and ship configs for, with their paper-scale decoder widths.
-#: Tested variants, keyed like their conf/model/<key>.yaml (the value's ``encoder`` is timm's name).
-ENCODER_VARIANTS: dict[str, dict] = {
-    "convnext_base": dict(encoder="convnext_base", pyramid_channels=256, segmentation_channels=128),
-    "convnext_large": dict(encoder="convnext_large", pyramid_channels=256, segmentation_channels=128),
-    "convnext_tiny": dict(encoder="convnext_tiny", pyramid_channels=256, segmentation_channels=128),
-    "resnet101": dict(encoder="resnet101", pyramid_channels=256, segmentation_channels=128),
-    # CPU default: small, and has offline ImageNet weights.
-    "mobilenetv2": dict(encoder="mobilenetv2_100", pyramid_channels=128, segmentation_channels=64,
-                        pretrained="offline"),
-    # Unit tests: timm's 0.2 M-parameter test ConvNeXt, same code path as the paper model.
-    "tiny": dict(encoder="test_convnext", pyramid_channels=32, segmentation_channels=32),
-}

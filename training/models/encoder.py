@@ -48,8 +48,6 @@ def create_encoder(name: str, in_channels: int, pretrained: bool | str) -> tuple
         raise ModelConfigError(f"model.in_channels must be a positive integer (3 = RGB, 4 = RGB-D), "
                                f"got {in_channels!r}")
     if not timm.is_model(name):
-        from training.models.dense_regnet import ENCODER_VARIANTS
-
         raise ModelConfigError(
             f"model.encoder={name!r} is not a timm model name; tested encoders: "
             f"{sorted({v['encoder'] for v in ENCODER_VARIANTS.values()})}"
@@ -151,3 +149,20 @@ def load_offline_mobilenet_v2(encoder: nn.Module) -> None:
     if not all(k.startswith(("features.18.", "classifier.")) for k in leftover):
         raise ModelConfigError(f"offline weights: unexpected unmapped tensors {leftover[:4]}")
     encoder.load_state_dict(mapped, strict=True)
+
+
+# ----------------------------------------------------------------------------- variants (plain data)
+
+#: Encoders we test and ship configs for, with their paper-scale decoder widths.
+#: Tested variants, keyed like their conf/model/<key>.yaml (the value's ``encoder`` is timm's name).
+ENCODER_VARIANTS: dict[str, dict] = {
+    "convnext_base": dict(encoder="convnext_base", pyramid_channels=256, segmentation_channels=128),
+    "convnext_large": dict(encoder="convnext_large", pyramid_channels=256, segmentation_channels=128),
+    "convnext_tiny": dict(encoder="convnext_tiny", pyramid_channels=256, segmentation_channels=128),
+    "resnet101": dict(encoder="resnet101", pyramid_channels=256, segmentation_channels=128),
+    # CPU default: small, and has offline ImageNet weights.
+    "mobilenetv2": dict(encoder="mobilenetv2_100", pyramid_channels=128, segmentation_channels=64,
+                        pretrained="offline"),
+    # Unit tests: timm's 0.2 M-parameter test ConvNeXt, same code path as the paper model.
+    "tiny": dict(encoder="test_convnext", pyramid_channels=32, segmentation_channels=32),
+}
