@@ -12,61 +12,25 @@ data-dependent). ``GraspPointDetector.from_checkpoint(..., backend="onnx")`` run
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import hydra
-import torch
 from omegaconf import DictConfig
-from torch import nn
 
 from dataset_contract.cli import InputError, check_file, check_given, reports, run_app
 from dataset_contract.resources import config_path
 from training.checkpoint import CheckpointError
+from training.inference import ExportGraph, GraspPointDetector
 
-
-class ExportGraph(nn.Module):
-    """DenseRegNet followed by the localizer, with flat tensor outputs for ONNX."""
-
-    def __init__(self, model: nn.Module, localizer: nn.Module) -> None:
-        super().__init__()
-        self.model = model
-        self.localizer = localizer
-
-    def forward(self, image: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        outputs = self.model(image)
-        heatmap = self.localizer(outputs["direction"])
-        if "orientation" in outputs:
-            return outputs["direction"], outputs["orientation"], heatmap
-        return outputs["direction"], heatmap
+__all__ = ["ExportGraph", "export_onnx"]
 
 
 def export_onnx(checkpoint: str | Path, out: str | Path | None = None, localizer: str | None = None,
                 localizer_checkpoint: str | None = None, opset: int = 17) -> Path:
     """Write the ONNX graph of a checkpoint; returns its path (default: checkpoint.onnx)."""
-    from training.data.transforms import pad_to_multiple, size_to_shape
-    from training.inference import GraspPointDetector
-
     detector = GraspPointDetector.from_checkpoint(checkpoint, device="cpu", localizer=localizer,
                                                   localizer_checkpoint=localizer_checkpoint)
-    graph = ExportGraph(detector.model, detector.localizer).eval()
-    channels = 4 if detector.channels == "rgbd" else 3
-    # the shape class the detector feeds (detector.size is (width, height))
-    example = pad_to_multiple(torch.zeros(1, channels, *size_to_shape(detector.size)))
-    with torch.no_grad():
-        names = ["direction", "orientation", "heatmap"] if len(graph(example)) == 3 else ["direction", "heatmap"]
-    out = Path(out) if out else Path(checkpoint).with_suffix(".onnx")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    dynamic = {0: "batch", 2: "height", 3: "width"}  # short_side frames vary in width (or height)
-    with warnings.catch_warnings():  # the tracer's notes on shape checks are expected
-        warnings.simplefilter("ignore", torch.jit.TracerWarning)
-        warnings.simplefilter("ignore", DeprecationWarning)
-        torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names,
-                          opset_version=opset, dynamic_axes={"image": dynamic, **{n: dynamic for n in names}},
-                          dynamo=False)
-    tmp.replace(out)
-    return out
+    return detector.export_onnx(Path(out) if out else Path(checkpoint).with_suffix(".onnx"), opset)
 
 
 USAGE = "python -m training.export_onnx checkpoint=FILE [out=FILE.onnx]"

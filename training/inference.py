@@ -12,6 +12,7 @@ training.export_onnx, which holds DenseRegNet + localizer heatmap).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,8 +43,9 @@ from training.methods import CeDiRNetMethod, Method
 from training.methods.cedirnet import DEFAULT_PEAKS, decode_outputs, run_network
 from training.models.batchnorm_folding import fold_batch_norms
 
-__all__ = ["DEFAULT_PEAKS", "Detections", "GraspPointDetector", "OnnxDenseRegNet", "build_localizer_module",
-           "decode_outputs", "evaluate_model", "folded_regnet", "predict_dataset", "run_network", "to_original"]
+__all__ = ["DEFAULT_PEAKS", "Detections", "ExportGraph", "GraspPointDetector", "OnnxDenseRegNet",
+           "build_localizer_module", "decode_outputs", "evaluate_model", "folded_regnet", "predict_dataset",
+           "pretrained_onnx", "run_network", "to_original"]
 
 @dataclass
 class Detections:
@@ -190,6 +192,23 @@ def folded_regnet(model: nn.Module, channels: str) -> nn.Module:
     return fold_batch_norms(model, example_input=example if parameter is None else example.to(parameter.device))
 
 
+class ExportGraph(nn.Module):
+    """DenseRegNet followed by the localizer, with flat tensor outputs for ONNX
+    (:meth:`GraspPointDetector.export_onnx`; training.export_onnx is its CLI)."""
+
+    def __init__(self, model: nn.Module, localizer: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+        self.localizer = localizer
+
+    def forward(self, image: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        outputs = self.model(image)
+        heatmap = self.localizer(outputs["direction"])
+        if "orientation" in outputs:
+            return outputs["direction"], outputs["orientation"], heatmap
+        return outputs["direction"], heatmap
+
+
 class GraspPointDetector:
     """Detect towel corners (grasp points) and approach angles in RGB or RGB-D images.
 
@@ -282,7 +301,7 @@ class GraspPointDetector:
         RGB and depth in millimetres, "rgb" the colour image alone. Its files are checked
         against the registry's SHA-256 before they are read; ``threshold`` None uses the one
         picked on its training images."""
-        from training.pretrained import pretrained_checkpoint, pretrained_onnx
+        from training.pretrained import pretrained_checkpoint
 
         checkpoint = pretrained_checkpoint(name)
         onnx_path = pretrained_onnx(name) if backend == "onnx" else None
@@ -322,6 +341,31 @@ class GraspPointDetector:
         """Array shape (height, width) the network sees a frame of array shape
         ``original_shape`` = (height, width) at."""
         return network_shape(original_shape, self.size, self.resize)
+
+    def export_onnx(self, out: str | Path, opset: int = 17) -> Path:
+        """Write this detector's network (DenseRegNet + localizer heatmap, the copies it runs)
+        as an ONNX graph with dynamic batch, height and width, atomically; returns ``out``.
+        Peak picking and the angle read-out stay in Python (cheap and data-dependent)."""
+        if self.model is None or self.localizer is None:
+            raise ValueError("only a CeDiRNet detector with its torch network can be exported to ONNX")
+        graph = ExportGraph(self.model, self.localizer).eval()
+        channels = 4 if self.channels == "rgbd" else 3
+        # the shape class the detector feeds (self.size is (width, height))
+        example = pad_to_multiple(torch.zeros(1, channels, *size_to_shape(self.size), device=self.device))
+        with torch.no_grad():
+            names = ["direction", "orientation", "heatmap"] if len(graph(example)) == 3 else ["direction", "heatmap"]
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.tmp")
+        dynamic = {0: "batch", 2: "height", 3: "width"}  # short_side frames vary in width (or height)
+        with warnings.catch_warnings():  # the tracer's notes on shape checks are expected
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            torch.onnx.export(graph, (example,), str(tmp), input_names=["image"], output_names=names,
+                              opset_version=opset, dynamic_axes={"image": dynamic, **{n: dynamic for n in names}},
+                              dynamo=False)
+        tmp.replace(out)
+        return out
 
     def preprocess(self, rgb: np.ndarray, depth: np.ndarray | None) -> torch.Tensor:
         """(H, W, 3) uint8 RGB (+ (H, W) depth in mm) -> (1, C, h, w) network input, (h, w)
@@ -377,3 +421,17 @@ class GraspPointDetector:
                 raise ValueError(f"depth shape {depth.shape} does not match the image {original}")
             detections.grasps = lift_grasps(detections.points, detections.angles, depth, intrinsics)
         return detections
+
+
+def pretrained_onnx(name: str, folder: str | Path | None = None, cache: str | Path | None = None) -> Path:
+    """The ONNX graph of shipped detector ``name``, exported from its verified checkpoint on
+    first use (into ``cache``, default training.pretrained.cache_dir()) and reused afterwards."""
+    from training.pretrained import PretrainedError, onnx_cache_path
+
+    checkpoint, graph = onnx_cache_path(name, folder, cache)
+    if not graph.is_file():  # the export is written atomically, so a file that is there is whole
+        try:
+            GraspPointDetector.from_checkpoint(checkpoint, device="cpu").export_onnx(graph)
+        except OSError as err:
+            raise PretrainedError(f"{graph}: cannot write the ONNX export of detector {name!r} ({err})") from None
+    return graph

@@ -104,17 +104,11 @@ def cache_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "towelgrasp"
 
 
-def pretrained_onnx(name: str, folder: str | Path | None = None, cache: str | Path | None = None) -> Path:
-    """The ONNX graph of shipped detector ``name``, exported from its verified checkpoint on
-    first use (into ``cache``, default ``cache_dir()``) and reused afterwards."""
-    from training.export_onnx import export_onnx
-
+def onnx_cache_path(name: str, folder: str | Path | None = None, cache: str | Path | None = None
+                    ) -> tuple[Path, Path]:
+    """(verified checkpoint, where its ONNX graph is cached) for shipped detector ``name``: the
+    graph's name carries the checkpoint's hash, so a new release never reuses an old export.
+    training.inference.pretrained_onnx exports it there on first use."""
     record = entry(name, folder)
     checkpoint = _verified_checkpoint(record, folder)
-    graph = Path(cache or cache_dir()) / f"{checkpoint.stem}-{record['sha256'][:16]}.onnx"
-    if not graph.is_file():  # export_onnx writes it atomically, so a file that is there is whole
-        try:
-            export_onnx(checkpoint, graph)
-        except OSError as err:
-            raise PretrainedError(f"{graph}: cannot write the ONNX export of detector {name!r} ({err})") from None
-    return graph
+    return checkpoint, Path(cache or cache_dir()) / f"{checkpoint.stem}-{record['sha256'][:16]}.onnx"

@@ -11,13 +11,12 @@ from pipeline_helpers import make_trainer, one_step_checkpoint, single_thread  #
 
 from pipeline.stages import release_state
 from training.checkpoint import load_checkpoint, save_checkpoint
-from training.inference import GraspPointDetector
+from training.inference import GraspPointDetector, pretrained_onnx
 from training.predict import InputImage, pretrained_name
 from training.pretrained import (
     REGISTRY_FORMAT,
     PretrainedError,
     pretrained_checkpoint,
-    pretrained_onnx,
     read_registry,
     sha256_of,
 )
