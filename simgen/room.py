@@ -34,17 +34,14 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from simgen.colour import hsv
-from simgen.config import HardNegativesConfig, RoomConfig
+from simgen.config import RoomConfig
 from simgen.textures import TextureSource
-
-if TYPE_CHECKING:
-    from simgen.scene import Scene
 
 #: Instance id of table-top item j (the towel is 1, clutter 2 + k; 100 leaves room for clutter).
 FIRST_ITEM_INSTANCE = 100
@@ -209,7 +206,7 @@ def keys_image(rng: np.random.Generator, key: np.ndarray, gap: np.ndarray) -> np
     return (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
 
 
-class _Rect:
+class FootprintRect:
     """An oriented rectangle on the floor or the table (world xy), for overlap tests."""
 
     _SIGNS = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=np.float64)
@@ -221,14 +218,14 @@ class _Rect:
         self._corners = self.centre + (self._SIGNS * self.half) @ self.rot.T
 
     @classmethod
-    def of_piece(cls, piece: Piece, pos_xy, yaw: float, grow: float = 0.0) -> _Rect:
+    def of_piece(cls, piece: Piece, pos_xy, yaw: float, grow: float = 0.0) -> FootprintRect:
         c, h = piece.footprint()
         return cls(np.asarray(pos_xy) + _rot2(yaw) @ c, h + grow, yaw)
 
     def corners(self) -> np.ndarray:
         return self._corners
 
-    def overlaps(self, other: _Rect) -> bool:
+    def overlaps(self, other: FootprintRect) -> bool:
         """Separating-axis test of two oriented rectangles."""
         if np.abs(self.centre - other.centre).max() > np.hypot(*self.half) + np.hypot(*other.half):
             return False  # too far apart to touch
@@ -701,7 +698,7 @@ def draw_room(rng: np.random.Generator, cfg: RoomConfig, towel_size_m: tuple[flo
     structure = [Piece("room", "room_shell", (0.0, 0.0, 0.0), 0.0, tuple(shell)),
                  Piece("table", "room_table", (float(centre[0]), float(centre[1]), 0.0), 0.0, tuple(table_parts))]
 
-    occupied = [_Rect(centre, half + 0.05)]
+    occupied = [FootprintRect(centre, half + 0.05)]
     furniture: list[Piece] = []
     fc = cfg.furniture
 
@@ -713,7 +710,7 @@ def draw_room(rng: np.random.Generator, cfg: RoomConfig, towel_size_m: tuple[flo
         probe = Piece(kind, "", (0, 0, 0), 0.0, tuple(parts))
         for _ in range(tries):
             x, y, yaw = propose()
-            rect = _Rect.of_piece(probe, (x, y), yaw)
+            rect = FootprintRect.of_piece(probe, (x, y), yaw)
             if not rect.inside(lo, hi) or any(rect.overlaps(o) for o in occupied[int(table_ok):]):
                 continue
             occupied.append(rect)
@@ -859,7 +856,7 @@ def add_room(spec: mujoco.MjSpec, room: RoomSpec) -> None:
 
 
 # ----------------------------------------------------------------------------- after settling
-def _footprint_distance(points: np.ndarray, piece: Piece, xy: np.ndarray, yaw: float) -> np.ndarray:
+def footprint_distance(points: np.ndarray, piece: Piece, xy: np.ndarray, yaw: float) -> np.ndarray:
     """Distance (N,) from world points (N, 2) to the xy footprint of ``piece`` posed at (xy, yaw).
 
     Each part is a rounded rectangle: boxes exactly, capsules as their segment plus radius,
@@ -885,62 +882,6 @@ def _footprint_distance(points: np.ndarray, piece: Piece, xy: np.ndarray, yaw: f
     return best
 
 
-def place_items(rng: np.random.Generator, scene: Scene, cfg: HardNegativesConfig) -> list[dict]:
-    """Put each table-top item on free table: clear of every towel vertex by ``towel_clearance_m``,
-    of placed clutter and of the other items, and wholly on the table. Most go next to the
-    towel (so they are in view); an item with no free spot stays parked and is reported.
-
-    Static, so nothing is simulated: only body poses are written into the model.
-    """
-    room = scene.spec.room
-    if room is None:
-        return []
-    towel = scene.cloth.positions(scene.data)[:, :2]
-    centroid = towel.mean(0)
-    centre, half = np.asarray(room.table_centre_xy), np.asarray(room.table_half_size_m)
-    clutter_xy = scene.clutter_positions()[:, :2]
-    active = scene.model.body_gravcomp[scene.clutter_bodies] == 0 if len(scene.clutter_bodies) else []
-    clutter = [(clutter_xy[k], scene.spec.clutter[k].footprint_radius()) for k in range(len(clutter_xy)) if active[k]]
-    placed: list[_Rect] = []
-    report = []
-    for j, item in enumerate(room.items):
-        fc, fh = item.footprint()
-        radius = float(np.hypot(*fh) + np.hypot(*fc))
-        spot = None
-        for _ in range(cfg.max_tries):
-            if rng.random() < 0.5:  # any angle, or square to the table edges as things are often put down
-                yaw = rng.uniform(0, 2 * np.pi)
-            else:
-                yaw = rng.integers(4) * np.pi / 2 + rng.uniform(-0.15, 0.15)
-            if rng.random() < cfg.near_towel_fraction:
-                phi = rng.uniform(0, 2 * np.pi)
-                u = np.array([np.cos(phi), np.sin(phi)])
-                reach = float(((towel - centroid) @ u).max())
-                xy = centroid + u * (reach + cfg.towel_clearance_m + rng.uniform(0.3, 1.0) * radius +
-                                     rng.uniform(0.0, 0.2))
-            else:
-                xy = centre + rng.uniform(-1, 1, 2) * half
-            rect = _Rect.of_piece(item, xy, yaw)
-            if not rect.inside(centre - half + 0.005, centre + half - 0.005):
-                continue
-            if _footprint_distance(towel, item, xy, yaw).min() < cfg.towel_clearance_m:
-                continue
-            if any(_footprint_distance(q[None], item, xy, yaw)[0] < rq + 0.01 for q, rq in clutter):
-                continue
-            grown = _Rect.of_piece(item, xy, yaw, 0.005)
-            if any(grown.overlaps(o) for o in placed):
-                continue
-            spot = (xy, float(yaw))
-            placed.append(rect)
-            break
-        if spot is None:
-            report.append(dict(item.meta, placed=False))
-            continue
-        scene.place_item(j, spot[0], spot[1])
-        report.append(dict(item.meta, placed=True, xy_m=spot[0].tolist(), yaw_deg=float(np.degrees(spot[1]))))
-    return report
-
-
 def segments_hit_boxes(start: np.ndarray, end: np.ndarray, centres: np.ndarray, halves: np.ndarray) -> np.ndarray:
     """Whether each segment (S, 3) -> (S, 3) passes through each axis-aligned box (P, 3): bool (S, P)."""
     d = (end - start)[:, None, :]
@@ -960,5 +901,6 @@ def world_boxes(piece: Piece, pos: np.ndarray, yaw: float) -> tuple[np.ndarray, 
     return pos + c @ rot.T, h @ np.abs(rot).T
 
 
-__all__ = ["FIRST_ITEM_INSTANCE", "Material", "PARK_Z", "Part", "Piece", "RoomSpec", "add_room", "draw_room",
-           "keys_image", "place_items", "plain_table_meta", "ring_mesh", "segments_hit_boxes", "world_boxes"]
+__all__ = ["FIRST_ITEM_INSTANCE", "FootprintRect", "Material", "PARK_Z", "Part", "Piece", "RoomSpec", "add_room",
+           "draw_room", "footprint_distance", "keys_image", "plain_table_meta", "ring_mesh", "segments_hit_boxes",
+           "world_boxes"]

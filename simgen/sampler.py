@@ -46,12 +46,13 @@ from simgen.config import (
 from simgen.configuration import ConfigurationState, classify_state
 from simgen.crumple import CRUMPLE_MODES
 from simgen.effects import DEPTH_NOISE_MODELS, apply_camera_effects, kinect_v2_depth
+from simgen.item_placement import place_items
 from simgen.labels import CornerLabel, hide_stacked, label_corners, visible_points, with_supports
 from simgen.outcome import SampleOutcome
 from simgen.physics import CrumpleSimulation, SimulationResult
 from simgen.recipes import plan_recipe, recipe_waypoint
 from simgen.render import OffscreenRenderer
-from simgen.room import draw_room, place_items, plain_table_meta
+from simgen.room import draw_room, plain_table_meta
 from simgen.scene import (
     CLUTTER_KINDS,
     TOWEL_INSTANCE,

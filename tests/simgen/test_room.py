@@ -11,10 +11,18 @@ from omegaconf import OmegaConf
 
 from simgen.camera import look_at
 from simgen.config import ConfigError, SceneConfig, parse_section
+from simgen.item_placement import place_items
 from simgen.labels import label_corners
 from simgen.physics import CrumpleSimulation
 from simgen.render import gl_available
-from simgen.room import FIRST_ITEM_INSTANCE, PARK_Z, _footprint_distance, _Rect, place_items, ring_mesh, world_boxes
+from simgen.room import (
+    FIRST_ITEM_INSTANCE,
+    PARK_Z,
+    FootprintRect,
+    footprint_distance,
+    ring_mesh,
+    world_boxes,
+)
 from simgen.sampler import TowelSampler
 from simgen.scene import TOWEL_INSTANCE, build_scene
 
@@ -167,10 +175,10 @@ def test_hard_negatives_stay_off_the_towel_and_the_table_edge():
                 continue
             placed_total += 1
             xy, yaw = np.asarray(r["xy_m"]), np.radians(r["yaw_deg"])
-            assert _footprint_distance(towel, item, xy, yaw).min() >= cfg.towel_clearance_m - 1e-9
+            assert footprint_distance(towel, item, xy, yaw).min() >= cfg.towel_clearance_m - 1e-9
             body = scene.item_bodies[j]
             np.testing.assert_allclose(scene.model.body_pos[body], [*xy, 0.0])
-            assert _Rect.of_piece(item, xy, yaw).inside(centre - half, centre + half)
+            assert FootprintRect.of_piece(item, xy, yaw).inside(centre - half, centre + half)
     assert placed_total >= 16  # most of the 32 find a spot
 
 
