@@ -82,29 +82,31 @@ def peak_map(heatmap: torch.Tensor, window: int = 11, border: int = 5,
     A pixel is a peak when it equals the maximum of its ``window`` x ``window``
     neighbourhood, is positive, and lies at least ``border`` pixels inside the image.
     """
-    smooth, inner_peaks = _smooth_and_inner_peaks(heatmap, window, border, blur_sigma)
-    if inner_peaks.numel() == 0:   # the border covers the whole map
+    smooth, _, peaks, border = _interior_peaks(heatmap, window, border, blur_sigma)
+    if peaks.numel() == 0:   # the border covers the whole map
         return smooth, torch.zeros_like(smooth)
-    return smooth, F.pad(inner_peaks.to(smooth.dtype), (border, border, border, border))
+    return smooth, F.pad(peaks.to(smooth.dtype), (border, border, border, border))
 
 
-def _smooth_and_inner_peaks(heatmap: torch.Tensor, window: int, border: int,
-                            blur_sigma: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """(smoothed heatmap (B, 1, H, W), boolean peak mask of its part ``border`` pixels
-    inside the edges (B, 1, H - 2 border, W - 2 border)): the maximum test runs only where a
-    peak may be, and needs no border mask."""
+def _interior_peaks(heatmap: torch.Tensor, window: int, border: int, blur_sigma: float
+                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
+    """(smoothed heatmap (B, 1, H, W), its interior ``border`` pixels inside the edges,
+    the interior's boolean peak mask, the border clamped to >= 0): the maximum test runs
+    only where a peak may be, and needs no border mask."""
     if heatmap.dim() != 4 or heatmap.shape[1] != 1:
         raise ValueError(f"peak detection expects a heatmap (B, 1, H, W), got {tuple(heatmap.shape)}")
     if window < 1 or window % 2 == 0:
         raise ValueError(f"peak window must be a positive odd number of pixels, got {window}")
     border = max(int(border), 0)
     smooth = blur(F.relu(heatmap), blur_sigma)
-    height, width = smooth.shape[-2:]
-    inner_h, inner_w = max(height - 2 * border, 0), max(width - 2 * border, 0)
-    inner = smooth.narrow(-2, min(border, height), inner_h).narrow(-1, min(border, width), inner_w)
-    local_max = window_max(smooth, window).narrow(-2, min(border, height), inner_h).narrow(-1, min(border, width),
-                                                                                        inner_w)
-    return smooth, (inner >= local_max) & (inner > 0)
+
+    def interior(values: torch.Tensor) -> torch.Tensor:
+        height, width = values.shape[-2:]
+        rows, cols = max(height - 2 * border, 0), max(width - 2 * border, 0)
+        return values.narrow(-2, min(border, height), rows).narrow(-1, min(border, width), cols)
+
+    inner = interior(smooth)
+    return smooth, inner, (inner >= interior(window_max(smooth, window))) & (inner > 0), border
 
 
 def detect_peaks(heatmap: torch.Tensor, threshold: float, window: int = 11, border: int = 5,
@@ -123,11 +125,9 @@ def detect_peaks(heatmap: torch.Tensor, threshold: float, window: int = 11, bord
         highest first. Of a plateau of equal maxima only the first pixel in row-major
         order is kept.
     """
-    smooth, inner_peaks = _smooth_and_inner_peaks(heatmap, window, border, blur_sigma)
-    border = max(int(border), 0)
+    _, inner, peaks, border = _interior_peaks(heatmap, window, border, blur_sigma)
     results = []
-    for image_smooth, image_peaks in zip(smooth[:, 0], inner_peaks[:, 0]):
-        inner_smooth = image_smooth[border:border + image_peaks.shape[0], border:border + image_peaks.shape[1]]
+    for inner_smooth, image_peaks in zip(inner[:, 0], peaks[:, 0]):
         rows, cols = torch.nonzero(image_peaks & (inner_smooth >= threshold), as_tuple=True)
         scores = inner_smooth[rows, cols]
         order = torch.argsort(scores, descending=True, stable=True)
