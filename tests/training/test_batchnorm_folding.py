@@ -63,6 +63,15 @@ class ConvBnAct(nn.Module):
         return self.bn1(raw) + raw
 
 
+def test_the_check_leaves_the_callers_module_in_its_mode(mobilenet_regnet):
+    mobilenet_regnet.train()
+    try:
+        fold_batch_norms(mobilenet_regnet, example_input=torch.rand(1, 4, 64, 64))
+        assert mobilenet_regnet.training
+    finally:
+        mobilenet_regnet.eval()
+
+
 def test_a_block_that_does_not_match_its_table_entry_runs_unfolded_with_a_warning():
     block = _trained_looking(ConvBnAct())
     image = torch.rand(1, 3, 16, 16)

@@ -73,8 +73,10 @@ def fold_batch_norms(module: nn.Module, example_input: torch.Tensor | None = Non
                 count += 1
     if count == 0 or example_input is None:
         return folded
+    was_training = module.training
     with torch.no_grad():
         reference, result = module.eval()(example_input), folded(example_input)
+    module.train(was_training)   # the caller's module keeps its mode
     worst = max((float((a.float() - b.float()).abs().max()) for a, b in zip(_tensors(reference), _tensors(result))),
                 default=0.0)
     if worst > atol:
@@ -92,8 +94,8 @@ def _foldable(convolution: Any, norm: Any) -> bool:
 def _fold(convolution: nn.Module, norm: nn.BatchNorm2d) -> tuple[nn.Module, nn.Module]:
     """(the convolution with the BatchNorm merged in, what is left of the BatchNorm)."""
     fused = fuse_conv_bn_eval(convolution, norm, transpose=isinstance(convolution, nn.ConvTranspose2d))
-    rest = [layer for name in ("drop", "act") if not isinstance(layer := getattr(norm, name, nn.Identity()),
-                                                                   nn.Identity)]
+    rest = [getattr(norm, name) for name in ("drop", "act")   # timm's BatchNormAct2d: bn -> drop -> act
+            if not isinstance(getattr(norm, name, nn.Identity()), nn.Identity)]
     return fused, (nn.Sequential(*rest) if rest else nn.Identity())
 
 
