@@ -176,20 +176,19 @@ def bench_inference(method: str, workdir: Path, repeats: int, size: int, channel
     # gain is printed against the network as trained.
     prepared = detector.preprocess(rgb, depth)
     x = pad_to_multiple(prepared).contiguous(memory_format=torch.channels_last)
-    trained = model
-    model = detector.model
-    bare_fn = (lambda: model(method_obj._padded(prepared))) if method == "faster_rcnn" else (lambda: model(x))
+    network = detector.model   # CeDiRNet: the folded copy; a baseline: the model itself
+    bare_fn = (lambda: network(method_obj._padded(prepared))) if method == "faster_rcnn" else (lambda: network(x))
     full_fn = lambda: detector.predict(rgb, depth)  # noqa: E731
     # CeDiRNet's network is two: DenseRegNet and LocNet, exported together as one ONNX graph
     # (training.export_onnx, from the detector's own localizer); its second ratio is against
     # that graph's forward.
     def network_graph() -> torch.Tensor:
-        return detector.localizer(model(x)["direction"].float())
+        return detector.localizer(network(x)["direction"].float())
 
     graph_fn = network_graph if localizer is not None else None
-    folded = model is not trained
+    folded = network is not model
     timed = ([(bare_fn, []), (full_fn, [])] + ([(graph_fn, [])] if graph_fn is not None else [])
-             + ([(lambda: trained(x), [])] if folded else []))
+             + ([(lambda: model(x), [])] if folded else []))
     with torch.no_grad():
         for fn, _ in timed * 2:  # warm-up
             fn()

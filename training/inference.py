@@ -42,10 +42,12 @@ from training.data.transforms import (
 from training.methods import CeDiRNetMethod, Method
 from training.methods.cedirnet import DEFAULT_PEAKS, decode_outputs, run_network
 from training.models.batchnorm_folding import fold_batch_norms
+from training.pretrained import PretrainedError, onnx_cache_path, pretrained_checkpoint
 
 __all__ = ["DEFAULT_PEAKS", "Detections", "ExportGraph", "GraspPointDetector", "OnnxDenseRegNet",
            "build_localizer_module", "decode_outputs", "evaluate_model", "folded_regnet", "predict_dataset",
-           "pretrained_onnx", "run_network", "to_original"]
+           "input_channels", "pretrained_onnx", "run_network", "to_original"]
+
 
 @dataclass
 class Detections:
@@ -182,11 +184,16 @@ class OnnxDenseRegNet:
         return named, heatmap
 
 
+def input_channels(channels: str) -> int:
+    """The network's input channels for a detector's ``channels`` ("rgb" or "rgbd")."""
+    return 4 if channels == "rgbd" else 3
+
+
 def folded_regnet(model: nn.Module, channels: str) -> nn.Module:
     """DenseRegNet's inference copy with its BatchNorms folded (0.92x the time of the trained
     module for the CPU MobileNetV2), checked against it on a small input drawn from a
     generator of its own, so building a detector leaves the global RNG alone."""
-    in_channels = getattr(model, "in_channels", 4 if channels == "rgbd" else 3)
+    in_channels = getattr(model, "in_channels", input_channels(channels))
     example = torch.rand(1, in_channels, 64, 64, generator=torch.Generator().manual_seed(0))
     parameter = next(model.parameters(), None)
     return fold_batch_norms(model, example_input=example if parameter is None else example.to(parameter.device))
@@ -301,8 +308,6 @@ class GraspPointDetector:
         RGB and depth in millimetres, "rgb" the colour image alone. Its files are checked
         against the registry's SHA-256 before they are read; ``threshold`` None uses the one
         picked on its training images."""
-        from training.pretrained import pretrained_checkpoint
-
         checkpoint = pretrained_checkpoint(name)
         onnx_path = pretrained_onnx(name) if backend == "onnx" else None
         return cls.from_checkpoint(checkpoint, device=device, localizer=localizer, threshold=threshold,
@@ -349,9 +354,9 @@ class GraspPointDetector:
         if self.model is None or self.localizer is None:
             raise ValueError("only a CeDiRNet detector with its torch network can be exported to ONNX")
         graph = ExportGraph(self.model, self.localizer).eval()
-        channels = 4 if self.channels == "rgbd" else 3
         # the shape class the detector feeds (self.size is (width, height))
-        example = pad_to_multiple(torch.zeros(1, channels, *size_to_shape(self.size), device=self.device))
+        example = pad_to_multiple(torch.zeros(1, input_channels(self.channels), *size_to_shape(self.size),
+                                              device=self.device))
         with torch.no_grad():
             names = ["direction", "orientation", "heatmap"] if len(graph(example)) == 3 else ["direction", "heatmap"]
         out = Path(out)
@@ -426,8 +431,6 @@ class GraspPointDetector:
 def pretrained_onnx(name: str, folder: str | Path | None = None, cache: str | Path | None = None) -> Path:
     """The ONNX graph of shipped detector ``name``, exported from its verified checkpoint on
     first use (into ``cache``, default training.pretrained.cache_dir()) and reused afterwards."""
-    from training.pretrained import PretrainedError, onnx_cache_path
-
     checkpoint, graph = onnx_cache_path(name, folder, cache)
     if not graph.is_file():  # the export is written atomically, so a file that is there is whole
         try:
