@@ -13,9 +13,12 @@ default as in ``make compare``) under the CPU demo's recipe (``experiment=cpu_de
     forward + loss + backward + optimiser step of the same model on one batch already in
     memory (same batch size, memory format and method code). The loader's start-up, once
     per ``fit()``, is separated out as in bench_training.py: step = (T_N - T_1) / (N - 1).
-    Each round times the bare step and then the loop; the figure is the median of the
-    rounds' ratios, printed with their range (this machine's speed drifts 10-15 % between
-    rounds, which a ratio of medians over all rounds would mix in). Target: <= 1.10.
+    The bare side is the mean of ``--steps`` steps in a row, since that difference is a
+    mean too (until 25 Dec it was their median, which left the machine's slow steps out of
+    one side only; the figure that estimator gives is printed beside). Each round times the
+    bare steps and then the loop; the figure is the median of the rounds' ratios, printed
+    with their range (this machine's speed drifts 10-15 % between rounds, which a ratio of
+    medians over all rounds would mix in). Target: <= 1.10.
 (b) Inference from a full-HD frame: ``GraspPointDetector.predict`` on a 1920x1080 RGB
     (+ depth for RGB-D) frame (resize, normalisation, forward, decoding, mapping back)
     against the bare forward of the same network on the already prepared input at the
@@ -44,7 +47,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_training import _save_cost, make_dataset, median_time  # noqa: E402
+from bench_training import _save_cost, make_dataset, median_time, step_times  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("cedirnet", "cedirnet_lite", "heatmap", "centernet", "faster_rcnn")
@@ -123,7 +126,7 @@ def bench_training(method: str, root: Path, workdir: Path, steps: int, rounds: i
 
     warm = build_trainer(cfg, run_dir, 2, workers, batch)
     warm.fit()
-    done, bare_times, loop_times, startups = 2, [], [], []
+    done, bare_times, bare_medians, loop_times, startups = 2, [], [], [], []
 
     def timed_segment(count: int) -> float:
         nonlocal done
@@ -134,7 +137,9 @@ def bench_training(method: str, root: Path, workdir: Path, steps: int, rounds: i
         return time.perf_counter() - start - _save_cost(segment)
 
     for _ in range(rounds):  # interleaved: bare, loop, bare, loop, ...
-        bare_times.append(median_time(bare_step, repeats=steps, warmup=1))
+        times = step_times(bare_step, repeats=steps)
+        bare_times.append(statistics.fmean(times))  # a mean, as the loop's (T_N - T_1) / (N - 1)
+        bare_medians.append(statistics.median(times))
         one, many = timed_segment(1), timed_segment(steps)
         loop_times.append((many - one) / (steps - 1))
         startups.append(one - loop_times[-1])
@@ -143,7 +148,8 @@ def bench_training(method: str, root: Path, workdir: Path, steps: int, rounds: i
     ratios = [loop / bare for loop, bare in zip(loop_times, bare_times)]
     return {"bare_step_s": statistics.median(bare_times), "loop_step_s": statistics.median(loop_times),
             "startup_s": statistics.median(startups), "ratio": statistics.median(ratios),
-            "ratio_range": (min(ratios), max(ratios))}
+            "ratio_range": (min(ratios), max(ratios)),
+            "ratio_over_median_bare": statistics.median(loop / bare for loop, bare in zip(loop_times, bare_medians))}
 
 
 def bench_inference(method: str, workdir: Path, repeats: int, size: int, channels: str,
@@ -250,7 +256,8 @@ def main() -> None:
                 print(f"{method:>12s} train: bare step {1000 * t['bare_step_s']:7.1f} ms, Trainer step "
                       f"{1000 * t['loop_step_s']:7.1f} ms -> {row['train']:.3f}x, median of {rounds} rounds' "
                       f"ratios ({low:.3f}-{high:.3f}; target <= 1.10); loader start-up "
-                      f"{1000 * t['startup_s']:.0f} ms once per fit()", flush=True)
+                      f"{1000 * t['startup_s']:.0f} ms once per fit(); over the bare steps' median instead of "
+                      f"their mean (the loop side is a mean): {t['ratio_over_median_bare']:.3f}x", flush=True)
             if not args.skip_inference:
                 r = bench_inference(method, workdir, repeats, args.size, args.channels)
                 row["infer"] = r["ratio"]

@@ -1,7 +1,8 @@
 """Training-pipeline benchmark: loop overhead, data throughput, end-to-end inference.
 
 Method: every figure is the median of repeated timings after warm-up, measured in one
-run so that the ratios compare like with like on a shared, noisy machine.
+run so that the ratios compare like with like on a shared, noisy machine; the loop
+overhead compares means of steps in a row on both sides (``step_times``).
 
 1. Loop overhead: ``Trainer.fit`` (real loader with workers, augmentation, targets,
    AMP/scaler plumbing, scheduler, TensorBoard logging, progress bar) per step, against a
@@ -76,6 +77,21 @@ def median_time(fn, repeats: int, warmup: int = 2) -> float:
     return statistics.median(times)
 
 
+def step_times(fn, repeats: int, warmup: int = 1) -> list[float]:
+    """Seconds of each of ``repeats`` calls in a row. A training ratio's loop side,
+    (T_N - T_1) / (N - 1), is a mean and counts every slow step, so its bare side is the
+    mean of these (``statistics.fmean``). Their median would drop the machine's slow steps
+    from one side only and inflate the overhead; bench_methods prints that figure too."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return times
+
+
 def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: int, rounds: int = 3
                    ) -> dict[str, float]:
     from training.data import PaperAugmentation, TowelDataset, build_loader
@@ -145,7 +161,7 @@ def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: in
         return time.perf_counter() - start - _save_cost(segment)
 
     for _ in range(rounds):
-        bare_times.append(median_time(bare_step, repeats=steps, warmup=1))
+        bare_times.append(statistics.fmean(step_times(bare_step, repeats=steps)))
         one, many = timed_segment(1), timed_segment(steps)
         loop_times.append((many - one) / (steps - 1))
         startups.append(one - loop_times[-1])
