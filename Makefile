@@ -30,8 +30,13 @@ $(STAMP): pyproject.toml setup.py $(CONSTRAINTS)
 	$(PY) -m dataset_contract.offline_weights --quiet
 	@touch $(STAMP)
 
+# One pytest-xdist worker per core (at most TEST_MAX_WORKERS, each on one thread: tests/conftest.py),
+# a test module's tests on one worker so its module fixtures are built once.
+# TEST_WORKERS=0 runs the suite in one process.
+TEST_WORKERS ?= auto
+TEST_MAX_WORKERS ?= 4
 test: setup
-	HF_HUB_OFFLINE=1 $(PY) -m pytest -q
+	HF_HUB_OFFLINE=1 $(PY) -m pytest -q -n $(TEST_WORKERS) --maxprocesses $(TEST_MAX_WORKERS) --dist loadscope
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -22,6 +22,10 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
+# Under pytest-xdist (`make test` runs one worker per core) each worker computes on one
+# thread: two workers of two OpenMP threads each on two cores wait on each other's spins.
+if "PYTEST_XDIST_WORKER" in os.environ:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 # Triton (pulled in by torch._dynamo, e.g. via torchvision.ops) segfaults when its bundled
 # LLVM loads after Mesa's EGL driver has made a GL context current; loading it first is
