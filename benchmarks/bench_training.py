@@ -66,17 +66,6 @@ def make_dataset(root: Path, count: int, size: int, seed: int = 0) -> Path:
     return root
 
 
-def median_time(fn, repeats: int, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
 def step_times(fn, repeats: int, warmup: int = 1) -> list[float]:
     """Seconds of each of ``repeats`` calls in a row. A training ratio's loop side,
     (T_N - T_1) / (N - 1), is a mean and counts every slow step, so its bare side is the
@@ -90,6 +79,10 @@ def step_times(fn, repeats: int, warmup: int = 1) -> list[float]:
         fn()
         times.append(time.perf_counter() - start)
     return times
+
+
+def median_time(fn, repeats: int, warmup: int = 2) -> float:
+    return statistics.median(step_times(fn, repeats, warmup))
 
 
 def bench_training(workdir: Path, steps: int, size: int, batch: int, workers: int, rounds: int = 3
