@@ -6,12 +6,11 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import torch
 from torch import nn
 
 from training.data.transforms import pad_to_multiple, unpad
-from training.methods.base import Decoded, Method, TargetBuilder
+from training.methods.base import Decoded, Method, TargetBuilder, as_decoded
 from training.targets import make_targets
 
 #: Peak-detection settings of the paper (REFERENCE.md section 3).
@@ -37,7 +36,7 @@ def run_network(model: nn.Module, localizer: nn.Module, image: torch.Tensor,
 
 def decode_outputs(outputs: dict[str, torch.Tensor], heatmap: torch.Tensor, threshold: float,
                    peak_options: dict[str, Any] | None = None
-                   ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None]]:
+                   ) -> list[Decoded]:
     """Per image of a batch: (points (K, 2), scores (K,), angles (K,) or None) in NETWORK pixels.
 
     ``heatmap`` (B, 1, H, W); ``outputs["orientation"]`` (B, 2, H, W) when predicted."""
@@ -48,13 +47,9 @@ def decode_outputs(outputs: dict[str, torch.Tensor], heatmap: torch.Tensor, thre
     angles_list: list[Any] = [None] * len(peaks)
     if "orientation" in outputs:
         angles_list = read_angles(outputs["orientation"].float(), [torch.as_tensor(p) for p, _ in peaks])
-    decoded = []
-    for (points, scores), angles in zip(peaks, angles_list):
-        points_np = torch.as_tensor(points).detach().cpu().numpy().astype(np.float64).reshape(-1, 2)
-        scores_np = torch.as_tensor(scores).detach().cpu().numpy().astype(np.float64).reshape(-1)
-        angles_np = None if angles is None else torch.as_tensor(angles).detach().cpu().numpy().astype(np.float64)
-        decoded.append((points_np, scores_np, angles_np))
-    return decoded
+    return [as_decoded(torch.as_tensor(points), torch.as_tensor(scores),
+                       None if angles is None else torch.as_tensor(angles))
+            for (points, scores), angles in zip(peaks, angles_list)]
 
 
 def field_image(field: torch.Tensor) -> torch.Tensor:
