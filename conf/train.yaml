@@ -52,6 +52,8 @@ trainer:
   eval_size: [768, 768]    # (width, height) of the evaluation resolution (paper: 768x768)
   best_metric: f1@20px
   grad_clip: null
+  warmup_steps: 0          # ramp the learning rate up linearly over this many first steps (training/warmup.py); 0: none, as the paper
+  ema_decay: null          # e.g. 0.999: deploy an exponential moving average of the weights (warmed up; training/weight_average.py)
   progress: true
   tensorboard: true
 

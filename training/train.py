@@ -60,6 +60,8 @@ from training.distributed import (
 )
 from training.methods import CeDiRNetMethod, Method
 from training.methods.cedirnet import field_image  # noqa: F401  (kept importable from here)
+from training.warmup import scaled_learning_rate, warmup_factor
+from training.weight_average import WeightAverage, swapped_in
 
 LAST = "last.pt"
 BEST = "best.pt"
@@ -189,6 +191,13 @@ class Trainer:
             and a training run makes them: Faster R-CNN's step went from 1.2 s to 3.4 s
             after 15 steps without it, 0.9-1.0 s throughout with it (benchmarks/bench_methods.py).
             Values below 1.2e-38 carry nothing a network can use.
+        warmup_steps: ramp the learning rate linearly over the first this many steps
+            (training/warmup.py); 0: the scheduled rate from step 0, as the paper.
+        ema_decay: keep an exponential moving average of the model's weights (with a
+            warm-up, training/weight_average.py) and deploy it: checkpoints store the average
+            as ``model`` (what evaluation, release and inference load) and the optimiser's
+            own weights as ``trained_model`` (what a resumed run continues from); validation
+            scores the average. None: no average, the last step's weights are deployed.
     """
 
     def __init__(self, model: nn.Module, loss: nn.Module, model_config: dict[str, Any], train_set: TowelDataset,
@@ -203,7 +212,7 @@ class Trainer:
                  best_metric: str = "f1@20px", grad_clip: float | None = None, progress: bool = True,
                  tensorboard: bool = True, channels_last: bool = True, method: Method | None = None,
                  evaluator: Callable[..., dict[str, Any]] | None = None, flush_denormal: bool = True,
-                 fit_to_budget: bool = False) -> None:
+                 fit_to_budget: bool = False, ema_decay: float | None = None, warmup_steps: int = 0) -> None:
         self.context: DistributedContext = setup_distributed(pick_device(device, local_rank_from_env()))
         self.device = pick_device(device, self.context.local_rank)
         if flush_denormal and self.device.type == "cpu":
@@ -247,6 +256,8 @@ class Trainer:
         self.steps_per_epoch = math.ceil(self.sampler.per_rank / self.batch_size)
         self.total_steps = self.epochs * self.steps_per_epoch
         self.optimizer = make_optimizer(params=list(self.module.parameters()))
+        warmup_factor(0, int(warmup_steps))  # checks the value before anything runs
+        self.warmup_steps = int(warmup_steps)
         self.scheduler = make_scheduler(optimizer=self.optimizer, total_iters=self.total_steps)
         self.fit_to_budget = bool(fit_to_budget) and max_minutes is not None
         if self.fit_to_budget and not isinstance(self.scheduler, torch.optim.lr_scheduler.PolynomialLR):
@@ -261,6 +272,8 @@ class Trainer:
         self.best_metric = -math.inf
         self.metrics: dict[str, float] = {}
         self.finished = False
+        self.average: WeightAverage | None = None
+        self._resumed_average: tuple[dict[str, Any], dict[str, torch.Tensor]] | None = None
 
         last = self.run_dir / LAST
         if self.context.is_main:  # a kill between fsync and rename leaves a complete, never renamed temp file
@@ -275,6 +288,11 @@ class Trainer:
             self._resume(last)
         elif init_from:
             self._init_weights(Path(init_from))
+        if ema_decay is not None:  # built from the weights the run starts from, resumed or not
+            self.average = WeightAverage(self.module.model, decay=ema_decay)
+            if self._resumed_average is not None:
+                self.average.load_state_dict(*self._resumed_average)
+        self._resumed_average = None
 
         self.parallel = self.module
         if self.context.enabled:
@@ -296,7 +314,10 @@ class Trainer:
     def _resume(self, path: Path) -> None:
         state = load_checkpoint(path, map_location=self.device, require_resume_state=True)
         check_model_config(path, state["model_config"], self.model_config)
-        load_model_weights(path, self.module.model, state["model"])
+        # A run with a weight average stores the optimiser's weights apart from the deployed average.
+        load_model_weights(path, self.module.model, state.get("trained_model", state["model"]))
+        if "trained_model" in state:
+            self._resumed_average = (state.get("weight_average", {}), state["model"])
         load_model_weights(path, self.module.loss, state["loss"], what="loss")
         if state.get("total_steps") not in (None, self.total_steps):
             raise CheckpointError(path, f"the run planned {state['total_steps']} steps but this config plans "
@@ -321,9 +342,13 @@ class Trainer:
         self.budget_fitted = bool(state.get("budget_fitted", False))
 
     def state_dict(self) -> dict[str, Any]:
+        trained = self.module.model.state_dict()
+        averaged = {} if self.average is None else {
+            "trained_model": trained, "weight_average": self.average.state_dict()}
         return {
             "model_config": self.model_config, "config": self.config,
-            "model": self.module.model.state_dict(), "loss": self.module.loss.state_dict(),
+            "model": trained if self.average is None else self.average.weights(), **averaged,
+            "loss": self.module.loss.state_dict(),
             "optimizer": self.optimizer.state_dict(), "scheduler": self.scheduler.state_dict(),
             "scaler": self.scaler.state_dict() if self.amp.use_scaler else {},
             "rng": capture_rng_state(), "epoch": self.epoch, "step": self.step,
@@ -364,9 +389,12 @@ class Trainer:
         if self.grad_clip:
             self.scaler.unscale_(self.optimizer)
             nn.utils.clip_grad_norm_(self.module.parameters(), self.grad_clip)
-        self.scaler.step(self.optimizer)
+        with scaled_learning_rate(self.optimizer, warmup_factor(self.step, self.warmup_steps)):
+            self.scaler.step(self.optimizer)
         self.scaler.update()
         self.scheduler.step()
+        if self.average is not None:
+            self.average.update(self.module.model)
         return float(loss.detach()), {k: float(v.detach()) for k, v in parts.items()}, outputs
 
     def _out_of_budget(self, segment_start: float, segment_base: float) -> bool:
@@ -477,9 +505,10 @@ class Trainer:
         if self.context.is_main:
             from training.inference import evaluate_model
 
-            metrics = evaluate_model(self.module.model, self.method, self.val_set, self.device,
-                                     batch_size=self.batch_size, threshold=self.peak_threshold,
-                                     eval_size=self.eval_size, evaluate=self.evaluator)
+            with swapped_in(self.module.model, self.average) as model:
+                metrics = evaluate_model(model, self.method, self.val_set, self.device,
+                                         batch_size=self.batch_size, threshold=self.peak_threshold,
+                                         eval_size=self.eval_size, evaluate=self.evaluator)
             metrics = {f"val/{k}": v for k, v in metrics.items()}
             self.metrics = {**metrics, "epoch": float(self.epoch), "step": float(self.step)}
             if self.writer is not None:
