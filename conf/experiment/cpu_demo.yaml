@@ -34,7 +34,8 @@ trainer:
   # The learning rate ramps up over the first 100 steps (training/warmup.py): the random decoder's
   # first Adam steps no longer move the ImageNet encoder at the full rate. 25 Dec, make compare's
   # protocol (CeDiRNet, RGB, 5 min, ~530 steps), seeds 0-2: F1@20 49.9 / 46.9 / 47.1 against
-  # 46.3 / 47.5 / 44.8 without (means 48.0 and 46.2; docs/training.md, "Learning-rate warm-up").
+  # 46.3 / 47.5 / 44.8 without (means 48.0 and 46.2), and in 12 minutes (seed 0, ~1260 steps) 56.1
+  # against 54.2 (docs/training.md, "Learning-rate warm-up").
   warmup_steps: 100
   # Sized so the poly schedule runs to its end inside the budget (~0.43 s per batch of 4 with
   # 2 threads and channels_last: 8 epochs of 1000 images are 2000 steps, ~14.5 min; the demo itself
