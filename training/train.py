@@ -61,7 +61,7 @@ from training.distributed import (
 from training.methods import CeDiRNetMethod, Method
 from training.methods.cedirnet import field_image  # noqa: F401  (kept importable from here)
 from training.warmup import scaled_learning_rate, warmup_factor
-from training.weight_average import WeightAverage, swapped_in
+from training.weight_average import WeightAverage
 
 LAST = "last.pt"
 BEST = "best.pt"
@@ -273,7 +273,6 @@ class Trainer:
         self.metrics: dict[str, float] = {}
         self.finished = False
         self.average: WeightAverage | None = None
-        self._resumed_average: tuple[dict[str, Any], dict[str, torch.Tensor]] | None = None
 
         last = self.run_dir / LAST
         if self.context.is_main:  # a kill between fsync and rename leaves a complete, never renamed temp file
@@ -284,15 +283,16 @@ class Trainer:
             raise ValueError(f"resume must be auto, true or false, got {resume!r}")
         if resume is True and not last.is_file():
             raise CheckpointError(last, "resume=true but there is no checkpoint to resume from")
+        resumed = None
         if resume in ("auto", True) and last.is_file():
-            self._resume(last)
+            resumed = self._resume(last)
         elif init_from:
             self._init_weights(Path(init_from))
         if ema_decay is not None:  # built from the weights the run starts from, resumed or not
             self.average = WeightAverage(self.module.model, decay=ema_decay)
-            if self._resumed_average is not None:
-                self.average.load_state_dict(*self._resumed_average)
-        self._resumed_average = None
+            if resumed is not None and "trained_model" in resumed:  # the run kept an average: continue it
+                load_model_weights(last, self.average.module, resumed["model"], what="weight average")
+                self.average.updates = int(resumed.get("weight_average", {}).get("updates", 0))
 
         self.parallel = self.module
         if self.context.enabled:
@@ -311,13 +311,11 @@ class Trainer:
         check_model_config(path, state["model_config"], self.model_config)
         load_model_weights(path, self.module.model, state["model"])
 
-    def _resume(self, path: Path) -> None:
+    def _resume(self, path: Path) -> dict[str, Any]:
         state = load_checkpoint(path, map_location=self.device, require_resume_state=True)
         check_model_config(path, state["model_config"], self.model_config)
         # A run with a weight average stores the optimiser's weights apart from the deployed average.
         load_model_weights(path, self.module.model, state.get("trained_model", state["model"]))
-        if "trained_model" in state:
-            self._resumed_average = (state.get("weight_average", {}), state["model"])
         load_model_weights(path, self.module.loss, state["loss"], what="loss")
         if state.get("total_steps") not in (None, self.total_steps):
             raise CheckpointError(path, f"the run planned {state['total_steps']} steps but this config plans "
@@ -340,6 +338,7 @@ class Trainer:
         self.finished = bool(state.get("finished", False))
         self.schedule_steps = int(state.get("schedule_steps", self.total_steps))
         self.budget_fitted = bool(state.get("budget_fitted", False))
+        return state
 
     def state_dict(self) -> dict[str, Any]:
         trained = self.module.model.state_dict()
@@ -394,7 +393,7 @@ class Trainer:
         self.scaler.update()
         self.scheduler.step()
         if self.average is not None:
-            self.average.update(self.module.model)
+            self.average.update()
         return float(loss.detach()), {k: float(v.detach()) for k, v in parts.items()}, outputs
 
     def _out_of_budget(self, segment_start: float, segment_base: float) -> bool:
@@ -505,10 +504,10 @@ class Trainer:
         if self.context.is_main:
             from training.inference import evaluate_model
 
-            with swapped_in(self.module.model, self.average) as model:
-                metrics = evaluate_model(model, self.method, self.val_set, self.device,
-                                         batch_size=self.batch_size, threshold=self.peak_threshold,
-                                         eval_size=self.eval_size, evaluate=self.evaluator)
+            deployed = self.module.model if self.average is None else self.average.module
+            metrics = evaluate_model(deployed, self.method, self.val_set, self.device,
+                                     batch_size=self.batch_size, threshold=self.peak_threshold,
+                                     eval_size=self.eval_size, evaluate=self.evaluator)
             metrics = {f"val/{k}": v for k, v in metrics.items()}
             self.metrics = {**metrics, "epoch": float(self.epoch), "step": float(self.step)}
             if self.writer is not None:

@@ -9,7 +9,7 @@ from fixtures.shapes import write_shapes_dataset
 from pipeline_helpers import make_trainer, single_thread  # noqa: F401
 from torch import nn
 
-from training.weight_average import WeightAverage, swapped_in
+from training.weight_average import WeightAverage
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -27,7 +27,7 @@ def test_average_follows_the_warmed_up_decay():
     with torch.no_grad():
         net[0].weight.add_(1.0)
         net[1].num_batches_tracked.fill_(7)
-    average.update(net)
+    average.update()
     expected = 0.1 * start["0.weight"] + 0.9 * net[0].weight
     torch.testing.assert_close(average.weights()["0.weight"], expected)
     assert int(average.weights()["1.num_batches_tracked"]) == 7   # integer buffers are copied
@@ -42,18 +42,19 @@ def test_bad_decay_names_the_key():
         WeightAverage(small_net(), decay=1.0)
 
 
-def test_swapped_in_restores_the_trained_weights():
+def test_the_average_is_a_module_apart_that_follows_in_place_loads():
     net = small_net()
     average = WeightAverage(net, decay=0.5)
     trained = {k: v.clone() for k, v in net.state_dict().items()}
     with torch.no_grad():
         average.weights()["0.weight"].zero_()
-    with swapped_in(net, average) as model:
-        assert torch.count_nonzero(model[0].weight) == 0
-    for key, value in net.state_dict().items():
+    assert torch.count_nonzero(average.module[0].weight) == 0
+    for key, value in net.state_dict().items():   # the trained weights are not touched
         assert torch.equal(value, trained[key]), key
-    with swapped_in(net, None) as model:   # no average: the model as it is
-        assert torch.equal(model[0].weight, trained["0.weight"])
+    net.load_state_dict({k: torch.ones_like(v) if v.is_floating_point() else v for k, v in trained.items()})
+    average.update()   # (a resume loads in place: the update still reads the model's weights)
+    # the first update's decay is 1/10: 0.1 x 0 + 0.9 x 1
+    torch.testing.assert_close(average.module[0].weight, torch.full_like(net[0].weight, 0.9))
 
 
 @pytest.fixture
