@@ -26,6 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from training.models.encoder import ModelConfigError, create_encoder
+from training.models.upsampled_conv import upsampled_conv3x3
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -117,7 +118,12 @@ class FPNDecoder(nn.Module):
 
 
 class DenseHead(nn.Sequential):
-    """Conv3x3 -> GroupNorm -> ReLU -> bilinear x4 -> Conv3x3 to ``out_channels``."""
+    """Conv3x3 -> GroupNorm -> ReLU -> bilinear x4 -> Conv3x3 to ``out_channels``.
+
+    The last two run as one low-resolution convolution (:func:`upsampled_conv3x3`, the same
+    function up to float rounding): the full-resolution 3x3 convolution to 2-3 channels was
+    a CPU training step's slowest layer. The modules stay, so the weights keep their names.
+    """
 
     def __init__(self, in_channels: int, hidden_channels: int, out_channels: int) -> None:
         super().__init__(
@@ -125,6 +131,10 @@ class DenseHead(nn.Sequential):
             nn.Upsample(scale_factor=DECODER_STRIDE, mode="bilinear", align_corners=False),
             nn.Conv2d(hidden_channels, out_channels, 3, padding=1),
         )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        output = self[2]
+        return upsampled_conv3x3(self[0](x), output.weight, output.bias, DECODER_STRIDE)
 
 
 # ----------------------------------------------------------------------------- model
