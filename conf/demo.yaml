@@ -55,10 +55,16 @@ train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.a
 # 2-5 minutes with the machine's speed, used to come after training, inside a fixed 4.5-minute
 # reserve: on 24 Dec's slow phase the demo ended at 31.1 minutes.) null: train for trainer.max_minutes.
 budget_minutes: 30
-after_training_minutes: 1.5
+after_training_minutes: 3   # 1.5 before the 4 test-time flips
 min_training_minutes: 5
 
 calibration_images: 100     # training images used to pick the detection threshold
+# DenseRegNet's fields averaged over 4 mirror images (training/models/flip_average.py): 1 = off,
+# 2 = left-right, 4 = also up-down and both. Calibration, evaluation, the shift suite and the
+# detector file (inference.test_time_flips) all use them. 25 Dec, the demo's held-out set, same
+# weights, unit directions: F1@20 65.0 -> 68.3 (shipped RGB v3), 66.1 -> 70.2 (RGB-D v3), 44.9 ->
+# 48.2 (a 401-step demo model), for 4 network passes an image (evaluation ~1 min instead of ~0.3).
+test_time_flips: 4
 # Peaks kept for the threshold sweep. Gated scores of a hard-background model are low (the best
 # threshold on training images was 0.002-0.007 in 22 Dec's trials), and at 0.05 the sweep had no
 # lower thresholds to try: the calibration's choice sat at the floor.

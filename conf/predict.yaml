@@ -13,6 +13,10 @@ backend: torch             # torch | onnx (onnx_path, default checkpoint.onnx)
 onnx_path: null
 localizer_kind: null       # null: the localizer the run was trained with; locnet | locnet_lite | voting (keeps its gate)
 threshold: null            # null: the run's validation threshold
+# DenseRegNet's fields averaged over mirror images (training/models/flip_average.py): 1 (off), 2
+# or 4 network passes an image. null: the file's own (a demo detector's inference.test_time_flips,
+# which its threshold was picked with; else 1). A threshold picked with other flips is off.
+test_time_flips: null
 # 3-D grasps (docs/grasps3d.md) from each image's depth: null (off), a conf/camera preset
 # (realsense, kinect_v2, zed2; rescaled to the image when it is a resized view), a JSON/YAML
 # file with fx, fy, cx, cy (and width, height), or meta (each simgen sample's own intrinsics).

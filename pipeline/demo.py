@@ -122,6 +122,11 @@ def image_sizes(samples: Sequence[Any]) -> str:
     return ", ".join(f"{size} ({count})" for size, count in ordered) if len(ordered) > 1 else ordered[0][0]
 
 
+def flips_note(flips: int) -> str:
+    """The report's words for the test-time flips (none: the plain network)."""
+    return "" if flips == 1 else f"; fields averaged over {flips} test-time flips"
+
+
 def format_report(sections: dict[str, Any]) -> str:
     """report.md from the collected numbers (tables come from the evaluation package)."""
     from evaluation.tables import ablation_table, methods_table, tag_table
@@ -134,7 +139,8 @@ def format_report(sections: dict[str, Any]) -> str:
         f"model trained on {sections['num_train']} synthetic images.",
         "",
         f"**F1@20px = {100 * m['f1@20px']:.1f} %** (per-image averaged, at the images' native resolution: "
-        f"{sections['image_size']}; threshold {sections['threshold']:.3f} chosen on training images).",
+        f"{sections['image_size']}; threshold {sections['threshold']:.3f} chosen on training images"
+        f"{flips_note(sections.get('test_time_flips', 1))}).",
         "",
         "## Metrics",
         "",
@@ -207,6 +213,7 @@ def check_inputs(cfg: DictConfig) -> None:
     from hydra.errors import HydraException
 
     from training.config_checks import check_train_config
+    from training.models.flip_average import check_flips
 
     out = check_output_folder("out", cfg.out)
     gen = cfg.generation
@@ -216,6 +223,10 @@ def check_inputs(cfg: DictConfig) -> None:
         check_integer(f"generation.{split}.seed", gen[split].seed, 0)
     check_integer("threads", cfg.threads, 1)
     check_integer("calibration_images", cfg.calibration_images, 1)
+    try:
+        check_flips(cfg.test_time_flips)
+    except ValueError as err:
+        raise InputError(str(err)) from None
     check_positive_number("budget_minutes", cfg.get("budget_minutes"))
     if cfg.get("budget_minutes") is not None:
         check_positive_number("min_training_minutes", cfg.min_training_minutes, allow_none=False)
@@ -316,7 +327,8 @@ def other_kind_thresholds(cfg: DictConfig, checkpoint: Path, state: dict[str, An
     thresholds = {}
     for kind in SHIPPED_LOCNETS:
         if kind != node["kind"]:
-            detector = GraspPointDetector.from_checkpoint(checkpoint, localizer=kind)
+            detector = GraspPointDetector.from_checkpoint(checkpoint, localizer=kind,
+                                                          test_time_flips=int(cfg.test_time_flips))
             thresholds[kind], _ = calibrate_threshold(detector, train_root, int(cfg.calibration_images),
                                                       float(cfg.candidate_threshold))
     return thresholds
@@ -340,7 +352,8 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
     timings = dict(timings or {})
     start = time.monotonic() if start is None else start
     t = time.monotonic()
-    detector = GraspPointDetector.from_checkpoint(checkpoint)
+    flips = int(cfg.test_time_flips)
+    detector = GraspPointDetector.from_checkpoint(checkpoint, test_time_flips=flips)
     model = detector.model
     state = load_checkpoint(checkpoint)  # the run's step, time and config, for the report
     candidate = float(cfg.candidate_threshold)
@@ -351,7 +364,8 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
 
         kind_thresholds = other_kind_thresholds(cfg, checkpoint, state, train_root)
         save_checkpoint(detector_out, release_state(state, threshold, {"name": "demo", "source": str(checkpoint)},
-                                                    half=False, kind_thresholds=kind_thresholds))
+                                                    half=False, kind_thresholds=kind_thresholds,
+                                                    test_time_flips=flips))
     test_set = TowelDataset(test_root, split="all", with_targets=False, **detector_dataset_args(detector))
     native, predictions = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, None, candidate)
     paper_scale, _ = evaluate_split(model, detector.localizer, test_set, "cpu", threshold, (768, 768), candidate,
@@ -377,7 +391,7 @@ def evaluate_checkpoint(cfg: DictConfig, checkpoint: Path, out: Path, train_root
     sections = {
         "test_native": native, "table_runs": runs, "num_test": len(test_set),
         "num_train": len(open_dataset(train_root)), "image_size": image_sizes(test_set.samples),
-        "threshold": threshold, "paper_row": paper_row, "resize": detector.resize,
+        "threshold": threshold, "test_time_flips": flips, "paper_row": paper_row, "resize": detector.resize,
         "timings": timings, "train_steps": int(state["step"]),
         "train_minutes": float(state.get("elapsed_seconds", 0.0)) / 60,
         "model": state["model_config"].get("encoder"), "channels": detector.channels,

@@ -309,7 +309,8 @@ def run_suite(cfg: DictConfig, detector: Any, threshold: float, roots: Mapping[s
 
 def run(cfg: DictConfig) -> dict[str, Any]:
     """``python -m pipeline.shift_suite``: the suite on the model ``make demo`` trained
-    (``out``/train/last.pt), with the demo's threshold rule (best F1 on training images)."""
+    (``out``/train/last.pt), with the demo's threshold rule (best F1 on training images)
+    and its test-time flips."""
     from training.inference import GraspPointDetector
 
     out = Path(cfg.out)
@@ -321,7 +322,7 @@ def run(cfg: DictConfig) -> dict[str, Any]:
     if not train_root.is_dir():
         raise InputError(f"out={cfg.out}: the demo's training set {train_root} is not there (threshold calibration "
                          "needs it)")
-    detector = GraspPointDetector.from_checkpoint(checkpoint)
+    detector = GraspPointDetector.from_checkpoint(checkpoint, test_time_flips=int(cfg.test_time_flips))
     threshold, _ = calibrate_threshold(detector, train_root, int(cfg.calibration_images),
                                        float(cfg.candidate_threshold))
     results, _ = run_suite(cfg, detector, threshold, {"train": train_root, "test": test_root})

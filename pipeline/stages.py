@@ -99,15 +99,19 @@ KEPT_KEYS = ("model_config", "model", "data", "method", "step", "total_steps", "
 
 
 def release_state(state: dict[str, Any], threshold: float, release: dict[str, Any],
-                  half: bool = True, kind_thresholds: dict[str, float] | None = None) -> dict[str, Any]:
+                  half: bool = True, kind_thresholds: dict[str, float] | None = None,
+                  test_time_flips: int = 1) -> dict[str, Any]:
     """A training checkpoint cut to the weights and what inference needs, with ``threshold``
     as the run's peak threshold (what ``from_checkpoint`` and ``training.predict`` use when
     none is given). ``kind_thresholds``: thresholds picked the same way with other localizer
     kinds, which ``from_checkpoint(localizer=kind)`` uses instead. ``half`` rounds floating
     weights to float16, which halves a shipped file; integer buffers stay exact. The demo
-    keeps float32, so its detector file scores exactly what its report says."""
+    keeps float32, so its detector file scores exactly what its report says.
+    ``test_time_flips``: the flips the thresholds were picked with, which the file then
+    runs by default (``inference.test_time_flips``)."""
     config = json.loads(json.dumps(state.get("config") or {}))
     config.setdefault("trainer", {})["peak_threshold"] = float(threshold)
+    config.setdefault("inference", {})["test_time_flips"] = int(test_time_flips)
     if kind_thresholds:
         config["trainer"]["kind_thresholds"] = {kind: float(value) for kind, value in kind_thresholds.items()}
     kept = {key: state[key] for key in KEPT_KEYS if key in state}

@@ -42,6 +42,7 @@ from training.data.transforms import (
 from training.methods import CeDiRNetMethod, Method
 from training.methods.cedirnet import DEFAULT_PEAKS, decode_outputs, run_network
 from training.models.batchnorm_folding import fold_batch_norms
+from training.models.flip_average import FlipAveragedRegNet, check_flips
 from training.pretrained import PretrainedError, onnx_cache_path, pretrained_checkpoint
 
 __all__ = ["DEFAULT_PEAKS", "Detections", "ExportGraph", "GraspPointDetector", "OnnxDenseRegNet",
@@ -216,6 +217,15 @@ class ExportGraph(nn.Module):
         return outputs["direction"], heatmap
 
 
+def stored_flips(config: dict[str, Any], path: str | Path) -> int:
+    """A checkpoint's ``inference.test_time_flips`` (1 when it has none)."""
+    flips = (config.get("inference") or {}).get("test_time_flips", 1)
+    try:
+        return check_flips(flips)
+    except ValueError as error:
+        raise CheckpointError(path, f"inference.test_time_flips: {error}") from None
+
+
 class GraspPointDetector:
     """Detect towel corners (grasp points) and approach angles in RGB or RGB-D images.
 
@@ -233,16 +243,26 @@ class GraspPointDetector:
             "short_side" (short side to ``size``, the whole frame run at its aspect).
         threshold: minimum heatmap score of a detection.
         runner: optional ONNX runner replacing model + localizer.
+        test_time_flips: 1 (off), 2 or 4: DenseRegNet's fields averaged over that many
+            mirror images of each input (training.models.flip_average), one network pass
+            each; CeDiRNet only. A threshold picked without them does not carry over.
     """
 
     def __init__(self, model: nn.Module | None, localizer: nn.Module | None, size: int | Sequence[int],
                  channels: str, max_depth_m: float = 2.0, threshold: float = 0.1, device: str | torch.device = "cpu",
                  peak_options: dict[str, Any] | None = None, runner: OnnxDenseRegNet | None = None,
-                 depth_encoding: str = "absolute", resize: str = "stretch", method: Any = None) -> None:
+                 depth_encoding: str = "absolute", resize: str = "stretch", method: Any = None,
+                 test_time_flips: int = 1) -> None:
         self.device = torch.device(device)
+        self.test_time_flips = check_flips(test_time_flips)
+        if self.test_time_flips > 1 and (method is not None or runner is not None):
+            raise ValueError("test_time_flips > 1 works for CeDiRNet with its torch network only (a baseline "
+                             "method's outputs, or an ONNX graph exported without flips, cannot be mirrored here)")
         # NHWC: 1.4x faster for the CPU demo model, 1.05x for ConvNeXt-B at 768 (this CPU).
         if model is not None and localizer is not None and runner is None:
             model = folded_regnet(model, channels)
+            if self.test_time_flips > 1:
+                model = FlipAveragedRegNet(model, self.test_time_flips)
         self.model = model.to(self.device, memory_format=torch.channels_last).eval() if model is not None else None
         # a folded copy: the caller's module is left as it is (training.models.batchnorm_folding)
         self.localizer = fold_batch_norms(localizer).to(self.device) if localizer is not None else None
@@ -266,7 +286,8 @@ class GraspPointDetector:
     def from_checkpoint(cls, path: str | Path, device: str | torch.device = "cpu",
                         localizer: str | nn.Module | None = None, localizer_checkpoint: str | None = None,
                         threshold: float | None = None, backend: str = "torch", onnx_path: str | Path | None = None,
-                        peak_options: dict[str, Any] | None = None) -> GraspPointDetector:
+                        peak_options: dict[str, Any] | None = None, test_time_flips: int | None = None
+                        ) -> GraspPointDetector:
         """Load a training checkpoint (weights_only=True).
 
         ``localizer``: None uses the one the model was trained with (the run config's
@@ -274,7 +295,9 @@ class GraspPointDetector:
         and keeps its distance gate; a module is used as it is. ``threshold``: None uses the
         run's peak threshold, or the one stored for the kind given (``trainer.kind_thresholds``,
         which the demo's detector file holds). ``backend="onnx"`` runs ``onnx_path`` (default:
-        the checkpoint path with .onnx) with onnxruntime.
+        the checkpoint path with .onnx) with onnxruntime. ``test_time_flips``: None uses
+        the file's ``inference.test_time_flips`` (a demo detector stores the flips its
+        threshold was picked with), else 1.
         """
         if backend not in ("torch", "onnx"):
             raise ValueError(f"backend must be 'torch' or 'onnx', got {backend!r}")
@@ -293,25 +316,27 @@ class GraspPointDetector:
         runner = None
         if backend == "onnx":
             runner = OnnxDenseRegNet(onnx_path or Path(path).with_suffix(".onnx"))
+        if test_time_flips is None:
+            test_time_flips = 1 if runner is not None else stored_flips(config, path)
         return cls(model, localizer_module, size=checkpoint_input_size(data, path), channels=data["channels"],
                    max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
                    peak_options=peak_options, runner=runner,
                    depth_encoding=data.get("depth_encoding", "absolute"),
                    resize=data.get("resize", "stretch"),  # older checkpoints: the paper's stretch
-                   method=method)
+                   method=method, test_time_flips=test_time_flips)
 
     @classmethod
     def from_pretrained(cls, name: str = "rgbd", device: str | torch.device = "cpu", backend: str = "torch",
-                        threshold: float | None = None, localizer: str | nn.Module | None = None
-                        ) -> GraspPointDetector:
+                        threshold: float | None = None, localizer: str | nn.Module | None = None,
+                        test_time_flips: int | None = None) -> GraspPointDetector:
         """A detector towelgrasp ships (training.pretrained, docs/model_card.md): "rgbd" takes
         RGB and depth in millimetres, "rgb" the colour image alone. Its files are checked
         against the registry's SHA-256 before they are read; ``threshold`` None uses the one
-        picked on its training images."""
+        picked on its training images, ``test_time_flips`` None the flips it was picked with."""
         checkpoint = pretrained_checkpoint(name)
         onnx_path = pretrained_onnx(name) if backend == "onnx" else None
         return cls.from_checkpoint(checkpoint, device=device, localizer=localizer, threshold=threshold,
-                                   backend=backend, onnx_path=onnx_path)
+                                   backend=backend, onnx_path=onnx_path, test_time_flips=test_time_flips)
 
     @staticmethod
     def _baseline_method(config: dict[str, Any]) -> Any:

@@ -27,6 +27,7 @@ from dataset_contract.reader import ANNOTATIONS_FILE, annotation_files
 from dataset_contract.resources import config_path
 from training.checkpoint import CheckpointError
 from training.inference import GraspPointDetector
+from training.models.flip_average import check_flips
 from training.pretrained import PretrainedError
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
@@ -142,9 +143,11 @@ def load_detector(cfg: DictConfig, images: list[InputImage]) -> GraspPointDetect
     name = pretrained_name(cfg.checkpoint, images)
     if name is not None:
         return GraspPointDetector.from_pretrained(name, device=cfg.device, backend=cfg.backend,
-                                                  threshold=cfg.threshold, localizer=cfg.localizer_kind)
+                                                  threshold=cfg.threshold, localizer=cfg.localizer_kind,
+                                                  test_time_flips=cfg.test_time_flips)
     return GraspPointDetector.from_checkpoint(cfg.checkpoint, device=cfg.device, localizer=cfg.localizer_kind,
-                                              threshold=cfg.threshold, backend=cfg.backend, onnx_path=cfg.onnx_path)
+                                              threshold=cfg.threshold, backend=cfg.backend, onnx_path=cfg.onnx_path,
+                                              test_time_flips=cfg.test_time_flips)
 
 
 def run(cfg: DictConfig) -> Path:
@@ -161,6 +164,7 @@ def run(cfg: DictConfig) -> Path:
     source = f"{PRETRAINED}:{name}" if name is not None else str(cfg.checkpoint)
     write_predictions(path, predictions, meta={"checkpoint": source, "input": str(cfg.input),
                                                "split": cfg.split, "threshold": detector.threshold,
+                                               "test_time_flips": detector.test_time_flips,
                                                "backend": cfg.backend, "intrinsics": intrinsics})
     for line in detection_lines(predictions, PRINTED_IMAGES):
         print(line)
@@ -211,6 +215,11 @@ def check_inputs(cfg: DictConfig) -> None:
         raise InputError(f"input={cfg.input} not found (an image file, a folder of images or a dataset)")
     if Path(cfg.out).is_file():
         raise InputError(f"out={cfg.out} is a file, not a folder")
+    if cfg.test_time_flips is not None:
+        try:
+            check_flips(cfg.test_time_flips)
+        except ValueError as err:
+            raise InputError(f"test_time_flips={cfg.test_time_flips}: {err}") from None
     intrinsics = cfg.get("intrinsics")
     if intrinsics is not None and str(intrinsics) != "meta":
         from training.grasps3d import load_intrinsics

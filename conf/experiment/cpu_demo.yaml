@@ -27,6 +27,10 @@ data:
 # did the held-out F1 (60.3 -> 61.7, 62.0 -> 63.0, 57.5 -> 58.6; docs/model.md, "Localizers").
 localizer:
   distance_gate: 8.0
+  # LocNet reads unit vectors, the fields it learned from (training/localization/unit_directions.py):
+  # 25 Dec, the demo's held-out set with the same weights, F1@20 63.5 -> 65.0 (shipped RGB v3),
+  # 64.9 -> 66.1 (RGB-D v3), 44.0 -> 44.9 (a 401-step demo model).
+  unit_directions: true
 optim:
   optimizer:
     lr: 5.0e-4

@@ -11,3 +11,7 @@ checkpoint: null
 distance_gate: 0.0
 gate_free_px: 2.0          # predicted distance (pixels) under which nothing is taken off
 gate_window: 9             # odd neighbourhood (pixels) whose nearest predicted distance counts
+# true: rescale DenseRegNet's direction vectors to length 1 before the localizer reads them, the
+# fields LocNet learned from (training/localization/unit_directions.py); false feeds them as
+# predicted (the paper).
+unit_directions: false

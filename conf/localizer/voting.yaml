@@ -8,3 +8,5 @@ voting_radius: 12
 distance_gate: 0.0
 gate_free_px: 2.0
 gate_window: 9
+# Direction vectors rescaled to length 1 first, as in locnet.yaml (false = as predicted)
+unit_directions: false

@@ -16,12 +16,12 @@ def demo_config(*overrides: str):
 
 
 def test_training_gets_what_generation_left_of_the_budget():
-    cfg = demo_config()  # 30 min in all, 1.5 after training, at least 5 of training
+    cfg = demo_config("after_training_minutes=1.5")  # 30 min in all, 1.5 after training, at least 5 of training
     assert training_minutes(cfg, 19.0, spent_minutes=5.0) == 19.0      # quick generation: the config's own budget
     assert training_minutes(cfg, 19.0, spent_minutes=14.5) == pytest.approx(14.0)   # slow generation: less training
     assert training_minutes(cfg, 19.0, spent_minutes=29.0) == 5.0      # never under min_training_minutes
     assert training_minutes(cfg, None, spent_minutes=0.0) == pytest.approx(28.5)    # no trainer budget: the demo's
-    unbounded = demo_config("budget_minutes=null")
+    unbounded = demo_config("budget_minutes=null", "after_training_minutes=1.5")
     assert training_minutes(unbounded, 19.0, spent_minutes=29.0) == 19.0
 
 

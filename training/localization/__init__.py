@@ -11,6 +11,7 @@ from dataset_contract.resources import asset_path
 from training.localization.distance_gate import DistanceGate
 from training.localization.locnet import LOCNET_STRIDE, LocNet
 from training.localization.peaks import blur, detect_peaks, peak_map, read_angles
+from training.localization.unit_directions import UnitDirections
 from training.localization.voting import VotingLocalizer
 
 #: The LocNet checkpoint shipped with the package (assets/locnet_v1.pt).
@@ -44,7 +45,8 @@ def load_locnet(checkpoint: str | Path) -> LocNet:
 
 
 def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_radius: int = 12,
-                    distance_gate: float = 0.0, gate_free_px: float = 2.0, gate_window: int = 9) -> nn.Module:
+                    distance_gate: float = 0.0, gate_free_px: float = 2.0, gate_window: int = 9,
+                    unit_directions: bool = False) -> nn.Module:
     """A frozen localizer mapping a direction field (B, 2 or 3, H, W) to a heatmap (B, 1, H, W).
 
     Args:
@@ -58,6 +60,9 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
             needs the 3-channel direction, whose log-distance channel scales the heatmap;
             training.localization.distance_gate); 0 leaves the heatmap as the paper's.
         gate_free_px, gate_window: the gate's distance without penalty and neighbourhood.
+        unit_directions: rescale the direction vectors to length 1 before the localizer
+            reads them (training.localization.unit_directions); False feeds them as
+            predicted, as the paper does.
 
     Returns:
         A module in eval mode with requires_grad False (LocNet stays frozen while
@@ -72,6 +77,8 @@ def build_localizer(kind: str = "locnet", checkpoint: str | None = None, voting_
         model = VotingLocalizer(radius=voting_radius)
     else:
         raise ValueError(f"localizer.kind={kind!r} is unknown; choose one of {list(LOCALIZER_KINDS)}")
+    if unit_directions:
+        model = UnitDirections(model)
     if distance_gate < 0:
         raise ValueError(f"localizer.distance_gate must be >= 0 (0 = off), got {distance_gate}")
     if distance_gate > 0:
@@ -88,6 +95,7 @@ __all__ = [
     "LOCALIZER_KINDS",
     "LOCNET_STRIDE",
     "SHIPPED_LOCNETS",
+    "UnitDirections",
     "LocNet",
     "VotingLocalizer",
     "blur",

@@ -1,0 +1,42 @@
+"""Unit directions: rescale DenseRegNet's direction vectors to length 1 before localizing.
+
+The direction field is defined as unit vectors (cos, sin of the angle to the nearest
+corner), and LocNet learned its sinks from such fields. The regressor's vectors shrink
+where it is unsure (beside corners, across the borders between two corners' regions, in
+clutter), and a localizer reading them as they are sees a different field from the one it
+was trained on. Rescaling keeps the predicted angles and drops the magnitudes; the
+log-distance channel, when present, passes through for the distance gate.
+
+Measured on the demo's held-out set (simgen 2.6, 160 images, threshold picked on training
+images), with the same weights: F1@20 63.5 -> 65.0 (shipped RGB detector v3), 64.9 -> 66.1
+(RGB-D v3), 44.0 -> 44.9 (the 401-step demo model of 25 Dec) (docs/model.md, "Localizers").
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+#: Vectors shorter than this stay (nearly) zero instead of pointing somewhere arbitrary.
+MIN_LENGTH = 1e-6
+
+
+def unit_vectors(direction: torch.Tensor) -> torch.Tensor:
+    """(B, C >= 2, H, W) -> the same with channels 0 and 1 rescaled to length 1."""
+    vectors = direction[:, :2]
+    length = torch.linalg.vector_norm(vectors, dim=1, keepdim=True).clamp_min(MIN_LENGTH)
+    return torch.cat([vectors / length, direction[:, 2:]], dim=1)
+
+
+class UnitDirections(nn.Module):
+    """Localizer wrapper: direction (B, 2 or 3, H, W) -> the wrapped localizer's heatmap of
+    the unit-length field."""
+
+    def __init__(self, localizer: nn.Module) -> None:
+        super().__init__()
+        self.localizer = localizer
+
+    def forward(self, direction: torch.Tensor) -> torch.Tensor:
+        if direction.dim() != 4 or direction.shape[1] < 2:
+            raise ValueError(f"unit directions need a direction field (B, 2 or 3, H, W), got {tuple(direction.shape)}")
+        return self.localizer(unit_vectors(direction))
