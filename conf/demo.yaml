@@ -55,7 +55,8 @@ train_overrides: [experiment=cpu_demo, loss.hard_background_gamma=2.0, trainer.a
 # 2-5 minutes with the machine's speed, used to come after training, inside a fixed 4.5-minute
 # reserve: on 24 Dec's slow phase the demo ended at 31.1 minutes.) null: train for trainer.max_minutes.
 budget_minutes: 30
-after_training_minutes: 3   # 1.5 before the 4 test-time flips
+# 1.5 before the 4 test-time flips; 25 Dec 11:40, the machine slow: evaluation 1.8, the suite's scoring 1.4
+after_training_minutes: 3.5
 min_training_minutes: 5
 
 calibration_images: 100     # training images used to pick the detection threshold
