@@ -64,7 +64,8 @@ calibration_images: 100     # training images used to pick the detection thresho
 # 2 = left-right, 4 = also up-down and both. Calibration, evaluation, the shift suite and the
 # detector file (inference.test_time_flips) all use them. 25 Dec, the demo's held-out set, same
 # weights, unit directions: F1@20 65.0 -> 68.3 (shipped RGB v3), 66.1 -> 70.2 (RGB-D v3), 44.9 ->
-# 48.2 (a 401-step demo model), for 4 network passes an image (evaluation ~1 min instead of ~0.3).
+# 48.2 (a 401-step demo model), 56.7 -> 58.7 (the 1706-step demo of 11:18), for 4 network passes
+# an image (evaluation ~1.8 min instead of ~0.5 on the slow machine of 11:18).
 test_time_flips: 4
 # Peaks kept for the threshold sweep. Gated scores of a hard-background model are low (the best
 # threshold on training images was 0.002-0.007 in 22 Dec's trials), and at 0.05 the sweep had no

@@ -29,7 +29,7 @@ localizer:
   distance_gate: 8.0
   # LocNet reads unit vectors, the fields it learned from (training/localization/unit_directions.py):
   # 25 Dec, the demo's held-out set with the same weights, F1@20 63.5 -> 65.0 (shipped RGB v3),
-  # 64.9 -> 66.1 (RGB-D v3), 44.0 -> 44.9 (a 401-step demo model).
+  # 64.9 -> 66.1 (RGB-D v3), 44.0 -> 44.9 (a 401-step demo model), 56.8 -> 56.7 (a 1706-step one).
   unit_directions: true
 optim:
   optimizer:

@@ -101,3 +101,24 @@ def test_a_detector_file_runs_the_flips_its_threshold_was_picked_with(tmp_path):
     torch.save(state, tmp_path / "bad.pt")
     with pytest.raises(CheckpointError, match="inference.test_time_flips"):
         GraspPointDetector.from_checkpoint(tmp_path / "bad.pt")
+
+
+def test_an_onnx_export_holds_the_flips(tmp_path):
+    """The exported graph averages the mirrored passes itself, so the ONNX backend (which
+    runs it with no flips on the Python side) gives the torch detector's fields."""
+    from training.inference import OnnxDenseRegNet
+
+    run = one_step_checkpoint(tmp_path / "run")
+    shipped = tmp_path / "detector.pt"
+    save_checkpoint(shipped, release_state(load_checkpoint(run), 0.2, {"name": "demo"}, half=False,
+                                           test_time_flips=4))
+    detector = GraspPointDetector.from_checkpoint(shipped)
+    path = detector.export_onnx(tmp_path / "detector.onnx")
+    image = torch.rand(1, 4, 64, 96, generator=torch.Generator().manual_seed(3))
+    expected, expected_heatmap = detector.forward(image)
+    got, heatmap = OnnxDenseRegNet(path)(image)
+    for name in ("direction", "orientation"):
+        torch.testing.assert_close(got[name], expected[name], atol=1e-4, rtol=1e-4)
+    torch.testing.assert_close(heatmap, expected_heatmap, atol=1e-4, rtol=1e-4)
+    onnx_detector = GraspPointDetector.from_checkpoint(shipped, backend="onnx", onnx_path=path)
+    assert onnx_detector.test_time_flips == 1

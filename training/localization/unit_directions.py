@@ -9,7 +9,9 @@ log-distance channel, when present, passes through for the distance gate.
 
 Measured on the demo's held-out set (simgen 2.6, 160 images, threshold picked on training
 images), with the same weights: F1@20 63.5 -> 65.0 (shipped RGB detector v3), 64.9 -> 66.1
-(RGB-D v3), 44.0 -> 44.9 (the 401-step demo model of 25 Dec) (docs/model.md, "Localizers").
+(RGB-D v3), 44.0 -> 44.9 (a 401-step demo model), 56.8 -> 56.7 (a 1706-step one); with
+test-time flips the rescaled average beats the plain one by 2.9-5.5 points
+(docs/model.md, "Localizers").
 """
 
 from __future__ import annotations

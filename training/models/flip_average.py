@@ -9,8 +9,8 @@ cost is one network pass per flip.
 
 Measured on the demo's held-out set (simgen 2.6, 160 images, threshold picked on training
 images with the same flips), with unit directions: F1@20 65.0 -> 68.3 with 4 flips (shipped
-RGB detector v3), 66.1 -> 70.2 (RGB-D v3), 44.9 -> 48.2 (a 401-step demo model); 2 flips
-(horizontal only) 66.1 on RGB v3 (docs/model.md, "Test-time flips").
+RGB detector v3), 66.1 -> 70.2 (RGB-D v3), 44.9 -> 48.2 (a 401-step demo model), 56.7 -> 58.7
+(a 1706-step one); 2 flips (left-right only) 66.1 on RGB v3 (docs/model.md, "Test-time flips").
 """
 
 from __future__ import annotations
