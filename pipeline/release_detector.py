@@ -49,7 +49,7 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, state: dict[str, Any], res
     data = state["data"]
     return {
         "checkpoint": checkpoint.name, "sha256": sha256_of(checkpoint),
-        "channels": data["channels"], "threshold": float(threshold),
+        "channels": data["channels"], "threshold": float(threshold), "test_time_flips": int(cfg.test_time_flips),
         "input": {"short_side": min(data["size"]), "resize": data.get("resize"),
                   "depth": "millimetres, (H, W) like the image" if data["channels"] == "rgbd" else None,
                   "depth_encoding": data.get("depth_encoding"), "max_depth_m": data.get("max_depth_m")},
@@ -81,14 +81,15 @@ def release(cfg: DictConfig, trained: TrainedRun) -> dict[str, Any]:
                          f"{state.get('step')} of {planned}); rerun to continue it")
     checkpoint = folder / f"detector_{cfg.channels}_v{int(cfg.version)}.pt"
     release_info = {"name": cfg.channels, "version": int(cfg.version)}
+    flips = int(cfg.test_time_flips)  # the threshold is picked with them, so the file runs them
     # The float16 file itself is scored, its threshold picked on training images; then the
     # threshold is stored with it, so the registry describes exactly what ships.
     run_threshold = float(((state.get("config") or {}).get("trainer") or {}).get("peak_threshold", 0.1))
-    save_checkpoint(checkpoint, release_state(state, run_threshold, release_info))
+    save_checkpoint(checkpoint, release_state(state, run_threshold, release_info, test_time_flips=flips))
     shipped = evaluate_checkpoint(cfg, checkpoint, out, trained.train_root, trained.test_root, trained.timings,
                                   trained.start)
     threshold = float(shipped["threshold"])
-    save_checkpoint(checkpoint, release_state(state, threshold, release_info))
+    save_checkpoint(checkpoint, release_state(state, threshold, release_info, test_time_flips=flips))
     results = json.loads((out / "results.json").read_text())
     shift = {name: f1 for name, f1 in (shipped.get("shift_f1@20px") or {}).items()}
     entry = registry_entry(cfg, checkpoint, state, results, shift, threshold)
