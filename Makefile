@@ -49,7 +49,7 @@ wheel-check: setup
 demo: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.demo
 
-# The shipped detectors (assets/detector_{rgbd,rgb}_v3.pt, assets/detectors.json): the demo's loop on
+# The shipped detectors (assets/detector_{rgbd,rgb}_v4.pt, assets/detectors.json): the demo's loop on
 # 3000 images, then the release (conf/release_detector.yaml, docs/model_card.md; ~72 min on 2 cores with bf16).
 detectors: setup
 	HF_HUB_OFFLINE=1 $(PY) -m pipeline.release_detector channels=rgbd

@@ -9,7 +9,12 @@ defaults:
   - _self_
 
 channels: rgbd           # rgbd (RGB + depth in mm) | rgb
-version: 3               # file name detector_<channels>_v<version>.pt (v1: the paper's loss, fp32)
+# file name detector_<channels>_v<version>.pt (v1: the paper's loss, fp32; v3: 24 Dec; v4: v3's
+# weights with 25 Dec's decoding): the next trained build is v5
+version: 5
+# A detector file (e.g. assets/detector_rgbd_v4.pt) to release again with today's decoding
+# (unit directions, the test-time flips, a threshold picked again) instead of training.
+redecode: null
 # Not the demo's 30-minute budget: a build trains its planned epochs (within trainer.max_minutes)
 # however long generating its 3000 images took.
 budget_minutes: null

@@ -14,6 +14,12 @@ verified checkpoint on first use. ``GraspPointDetector.from_pretrained`` and
 Every step resumes like the demo's (generation skips finished samples, training continues
 from last.pt), so a build can span sessions; the release step only runs once training has
 finished its schedule, so a half-trained model is never shipped.
+
+``redecode=FILE`` releases the weights of an earlier detector file again instead of training:
+its localizer node takes the recipe's current decoding (``experiment=cpu_demo``'s unit
+directions; its own distance gate stays), the threshold is picked again with the flips, and
+the new file is scored like a build; its registry entry keeps the old ``trained`` block.
+Decoding improvements then reach ``from_pretrained`` without hours of retraining.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ from dataset_contract import DatasetError
 from dataset_contract.cli import InputError, reports, run_app
 from dataset_contract.io import atomic_write_json
 from dataset_contract.resources import config_path
-from pipeline.demo import TrainedRun, evaluate_checkpoint, train
+from pipeline.demo import TrainedRun, evaluate_checkpoint, generate_sets, train
+from pipeline.shift_suite import generate_suite, suite_enabled
 from pipeline.stages import release_state
 
 
@@ -54,10 +61,7 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, state: dict[str, Any], res
                   "depth": "millimetres, (H, W) like the image" if data["channels"] == "rgbd" else None,
                   "depth_encoding": data.get("depth_encoding"), "max_depth_m": data.get("max_depth_m")},
         "encoder": state["model_config"].get("encoder"),
-        "trained": {"images": int(cfg.generation.train.n), "steps": int(state.get("step", 0)),
-                    "minutes": round(float(state.get("elapsed_seconds", 0.0)) / 60, 1),
-                    "data_overrides": [*cfg.generation.common_overrides, *cfg.generation.train.overrides],
-                    "train_overrides": list(cfg.train_overrides)},
+        "trained": trained_block(cfg, state),
         "metrics": {"test_images": int(metrics.get("num_images", 0)),
                     "test_f1@20px": metrics.get("f1@20px"), "test_precision@20px": metrics.get("precision@20px"),
                     "test_recall@20px": metrics.get("recall@20px"),
@@ -65,6 +69,55 @@ def registry_entry(cfg: DictConfig, checkpoint: Path, state: dict[str, Any], res
                     "by_configuration": configuration_f1(native), "shift_suite_f1@20px": shift},
         "released": datetime.date.today().isoformat(),
     }
+
+
+def trained_block(cfg: DictConfig, state: dict[str, Any]) -> dict[str, Any]:
+    """How the weights were trained: this build's recipe, or (``redecode``) the entry of the
+    file they come from, which records the build that trained them."""
+    if cfg.get("redecode"):
+        from training.pretrained import read_registry
+
+        source = Path(cfg.redecode)
+        for entry in read_registry(source.parent).values():
+            if entry.get("checkpoint") == source.name:
+                return {**entry["trained"], "redecoded_from": source.name}
+        raise InputError(f"redecode={cfg.redecode}: no entry in {source.parent}/detectors.json names this file")
+    return {"images": int(cfg.generation.train.n), "steps": int(state.get("step", 0)),
+            "minutes": round(float(state.get("elapsed_seconds", 0.0)) / 60, 1),
+            "data_overrides": [*cfg.generation.common_overrides, *cfg.generation.train.overrides],
+            "train_overrides": list(cfg.train_overrides)}
+
+
+def redecoded_run(cfg: DictConfig) -> TrainedRun:
+    """The sets (generated or skipped, as for a build) and ``cfg.redecode``'s weights with the
+    recipe's current localizer settings, written under ``cfg.out`` as the run to release."""
+    import time
+
+    from hydra import compose
+
+    from training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+
+    source = Path(cfg.redecode)
+    if not source.is_file():
+        raise InputError(f"redecode={cfg.redecode} is not a file")
+    try:
+        state = load_checkpoint(source)
+    except CheckpointError as err:
+        raise InputError(f"redecode={cfg.redecode}: {err}") from None
+    trained_block(cfg, state)  # the registry must know the file before anything is generated
+    start = time.monotonic()
+    train_root, test_root, _ = generate_sets(cfg)
+    if suite_enabled(cfg):
+        generate_suite(cfg)
+    recipe = compose(config_name="train", overrides=list(cfg.train_overrides))
+    config = json.loads(json.dumps(state.get("config") or {}))
+    node = config.setdefault("localizer", {})
+    node["unit_directions"] = bool(recipe.localizer.get("unit_directions", False))
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    checkpoint = out / "redecoded.pt"
+    save_checkpoint(checkpoint, {**state, "config": config, "finished": True})
+    return TrainedRun(train_root, test_root, checkpoint, {}, start)
 
 
 def release(cfg: DictConfig, trained: TrainedRun) -> dict[str, Any]:
@@ -103,7 +156,7 @@ def release(cfg: DictConfig, trained: TrainedRun) -> dict[str, Any]:
 def run(cfg: DictConfig) -> dict[str, Any]:
     if str(cfg.channels) not in ("rgb", "rgbd"):
         raise InputError(f"channels={cfg.channels}: must be rgb or rgbd")
-    return release(cfg, train(cfg))
+    return release(cfg, redecoded_run(cfg) if cfg.get("redecode") else train(cfg))
 
 
 @hydra.main(version_base="1.3", config_path=config_path(), config_name="release_detector")
