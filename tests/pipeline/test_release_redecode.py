@@ -22,7 +22,8 @@ def release_config(*overrides: str):
 
 def test_a_redecoded_entry_keeps_the_build_that_trained_the_weights(tmp_path):
     trained = {"images": 3000, "steps": 7500, "minutes": 25.8, "train_overrides": ["experiment=cpu_demo"]}
-    registry = {"format": REGISTRY_FORMAT, "detectors": {"rgb": {"checkpoint": "detector_rgb_v3.pt", "trained": trained}}}
+    entry = {"checkpoint": "detector_rgb_v3.pt", "trained": trained}
+    registry = {"format": REGISTRY_FORMAT, "detectors": {"rgb": entry}}
     (tmp_path / "detectors.json").write_text(json.dumps(registry))
     (tmp_path / "detector_rgb_v3.pt").write_bytes(b"")
     cfg = release_config("channels=rgb", f"redecode={tmp_path / 'detector_rgb_v3.pt'}")
