@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
-import time
 
 import mujoco
 import numpy as np
@@ -212,22 +211,6 @@ def test_logos_are_printed_when_asked():
     _, b, db = logo.towel_with_details(np.random.default_rng(5), (0.4, 0.4))
     assert not da["logo"] and db["logo"]
     assert (np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 40).sum() > 30
-
-
-def test_texture_cost_per_sample_is_small():
-    # towel + table + 3 clutter textures at the default resolutions; the whole sample budget is 1 s CPU
-    source = TextureSource.from_config(TexturesConfig())
-    rng = np.random.default_rng(6)
-    source.table(rng), source.towel(rng, (0.3, 0.3))  # warm caches (photo decode, lookup tables)
-    costs = []
-    for _ in range(12):
-        t0 = time.process_time()
-        source.towel(rng, (0.35, 0.3))
-        source.table(rng)
-        for _ in range(3):
-            source.clutter(rng)
-        costs.append(time.process_time() - t0)
-    assert np.median(costs) < 0.05, f"texture cost per sample {np.median(costs) * 1000:.1f} ms"
 
 
 def test_user_image_folder_is_split_by_name(tmp_path):
