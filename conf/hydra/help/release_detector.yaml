@@ -15,3 +15,5 @@ header: |-
     python -m pipeline.release_detector channels=rgbd
     python -m pipeline.release_detector channels=rgb
     python -m pipeline.release_detector channels=rgb release_dir=/tmp/my_assets out=runs/my_rgb
+    # a shipped file's weights again with today's decoding (no training; its entry's training record kept):
+    python -m pipeline.release_detector channels=rgbd version=6 redecode=assets/detector_rgbd_v4.pt
