@@ -7,9 +7,9 @@ the same function at stride 4. This prints what it buys for the CPU demo model's
 step and forward on the machine at hand.
 
 Method: one model (MobileNetV2, RGB, 256x256, batch 4, channels_last, the CeDiRNet loss),
-one batch in memory, both heads' forward switched between the two forms on the same
-instances; rounds interleave the forms and each side's figure is the median of the rounds'
-mean step times, so both sides see the same machine.
+one batch in memory, both heads switched between the plain layers and their own
+``DenseHead.forward`` on the same instances; rounds interleave the forms and each side's
+figure is the median of the rounds' mean step times, so both sides see the same machine.
 
     HF_HUB_OFFLINE=1 .venv/bin/python benchmarks/bench_heads.py [--quick]
 """
@@ -29,18 +29,12 @@ from hydra.utils import instantiate
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_training import make_dataset, model_config, step_times  # noqa: E402
 
-from training.models.upsampled_conv import upsampled_conv3x3  # noqa: E402
-
 
 def plain_forward(head: torch.nn.Sequential, x: torch.Tensor) -> torch.Tensor:
     """The head as its modules describe it: the upsampled map is built at full resolution."""
     for module in head:
         x = module(x)
     return x
-
-
-def phase_forward(head: torch.nn.Sequential, x: torch.Tensor) -> torch.Tensor:
-    return upsampled_conv3x3(head[0](x), head[2].weight, head[2].bias, 4)
 
 
 def main() -> None:
@@ -78,9 +72,12 @@ def main() -> None:
     figures: dict[str, list[float]] = {f"{form} {what}": [] for form in ("plain", "phase")
                                        for what in ("step", "forward")}
     for _ in range(rounds):
-        for form, head_forward in (("plain", plain_forward), ("phase", phase_forward)):
+        for form in ("plain", "phase"):
             for head in heads:
-                head.forward = types.MethodType(head_forward, head)
+                if form == "plain":
+                    head.forward = types.MethodType(plain_forward, head)
+                else:  # DenseHead.forward itself, the code a training step runs
+                    vars(head).pop("forward", None)
             figures[f"{form} step"].append(statistics.fmean(step_times(train_step, repeats)))
             figures[f"{form} forward"].append(statistics.fmean(step_times(forward, repeats)))
     median = {name: statistics.median(values) for name, values in figures.items()}

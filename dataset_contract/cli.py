@@ -128,6 +128,14 @@ def check_integer(key: str, value: Any, minimum: int) -> int:
     return value
 
 
+def check_choice(key: str, value: Any, choices: Iterable[Any]) -> Any:
+    """``value`` must be one of ``choices``."""
+    allowed = sorted(choices)
+    if isinstance(value, bool) or value not in allowed:
+        raise InputError(f"{key} must be one of {allowed}, got {value!r}")
+    return value
+
+
 def check_positive_number(key: str, value: Any, allow_none: bool = True) -> None:
     """``value`` must be a number > 0 (or None when ``allow_none``)."""
     if value is None and allow_none:

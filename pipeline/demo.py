@@ -36,6 +36,7 @@ from omegaconf import DictConfig, OmegaConf
 from dataset_contract import DatasetError, open_dataset
 from dataset_contract.cli import (
     InputError,
+    check_choice,
     check_integer,
     check_output_folder,
     check_positive_number,
@@ -213,7 +214,7 @@ def check_inputs(cfg: DictConfig) -> None:
     from hydra.errors import HydraException
 
     from training.config_checks import check_train_config
-    from training.models.flip_average import check_flips
+    from training.models.flip_average import FLIP_SETS
 
     out = check_output_folder("out", cfg.out)
     gen = cfg.generation
@@ -223,10 +224,7 @@ def check_inputs(cfg: DictConfig) -> None:
         check_integer(f"generation.{split}.seed", gen[split].seed, 0)
     check_integer("threads", cfg.threads, 1)
     check_integer("calibration_images", cfg.calibration_images, 1)
-    try:
-        check_flips(cfg.test_time_flips)
-    except ValueError as err:
-        raise InputError(str(err)) from None
+    check_choice("test_time_flips", cfg.test_time_flips, FLIP_SETS)
     check_positive_number("budget_minutes", cfg.get("budget_minutes"))
     if cfg.get("budget_minutes") is not None:
         check_positive_number("min_training_minutes", cfg.min_training_minutes, allow_none=False)

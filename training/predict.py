@@ -22,12 +22,12 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 from dataset_contract import DatasetError, ImagePrediction, load_depth_mm, load_rgb, open_dataset, write_predictions
-from dataset_contract.cli import InputError, check_given, reports, run_app
+from dataset_contract.cli import InputError, check_choice, check_given, reports, run_app
 from dataset_contract.reader import ANNOTATIONS_FILE, annotation_files
 from dataset_contract.resources import config_path
 from training.checkpoint import CheckpointError
 from training.inference import GraspPointDetector
-from training.models.flip_average import check_flips
+from training.models.flip_average import FLIP_SETS
 from training.pretrained import PretrainedError
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
@@ -216,10 +216,7 @@ def check_inputs(cfg: DictConfig) -> None:
     if Path(cfg.out).is_file():
         raise InputError(f"out={cfg.out} is a file, not a folder")
     if cfg.test_time_flips is not None:
-        try:
-            check_flips(cfg.test_time_flips)
-        except ValueError as err:
-            raise InputError(f"test_time_flips={cfg.test_time_flips}: {err}") from None
+        check_choice("test_time_flips", cfg.test_time_flips, FLIP_SETS)
     intrinsics = cfg.get("intrinsics")
     if intrinsics is not None and str(intrinsics) != "meta":
         from training.grasps3d import load_intrinsics

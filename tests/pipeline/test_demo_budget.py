@@ -32,3 +32,9 @@ def test_a_bad_budget_is_named(tmp_path):
     cfg = demo_config(f"out={tmp_path / 'demo'}", "min_training_minutes=0")
     with pytest.raises(InputError, match="min_training_minutes"):
         check_inputs(cfg)
+
+
+def test_a_bad_flip_count_is_named(tmp_path):
+    cfg = demo_config(f"out={tmp_path / 'demo'}", "test_time_flips=3")
+    with pytest.raises(InputError, match=r"test_time_flips must be one of \[1, 2, 4\], got 3"):
+        check_inputs(cfg)

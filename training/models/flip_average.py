@@ -54,7 +54,6 @@ class FlipAveragedRegNet(nn.Module):
         super().__init__()
         self.model = model
         self.flips = check_flips(flips)
-        self.in_channels = getattr(model, "in_channels", None)
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         passes = FLIP_SETS[self.flips]
