@@ -297,7 +297,8 @@ class GraspPointDetector:
         which the demo's detector file holds). ``backend="onnx"`` runs ``onnx_path`` (default:
         the checkpoint path with .onnx) with onnxruntime. ``test_time_flips``: None uses
         the file's ``inference.test_time_flips`` (a demo detector stores the flips its
-        threshold was picked with), else 1.
+        threshold was picked with), else 1; an ONNX graph holds the file's flips, so with
+        ``backend="onnx"`` only those are accepted.
         """
         if backend not in ("torch", "onnx"):
             raise ValueError(f"backend must be 'torch' or 'onnx', got {backend!r}")
@@ -316,8 +317,15 @@ class GraspPointDetector:
         runner = None
         if backend == "onnx":
             runner = OnnxDenseRegNet(onnx_path or Path(path).with_suffix(".onnx"))
-        if test_time_flips is None:
-            test_time_flips = 1 if runner is not None else stored_flips(config, path)
+        stored = stored_flips(config, path)
+        if runner is not None:  # the graph was exported with the file's flips and runs them itself
+            if test_time_flips not in (None, stored):
+                raise CheckpointError(path, f"test_time_flips={test_time_flips}: its ONNX graph runs the {stored} "
+                                            "flips of inference.test_time_flips; export a graph of a detector "
+                                            "built with the flips you want, or use backend=torch")
+            test_time_flips = 1
+        elif test_time_flips is None:
+            test_time_flips = stored
         return cls(model, localizer_module, size=checkpoint_input_size(data, path), channels=data["channels"],
                    max_depth_m=data.get("max_depth_m", 2.0), threshold=threshold, device=device,
                    peak_options=peak_options, runner=runner,

@@ -122,3 +122,7 @@ def test_an_onnx_export_holds_the_flips(tmp_path):
     torch.testing.assert_close(heatmap, expected_heatmap, atol=1e-4, rtol=1e-4)
     onnx_detector = GraspPointDetector.from_checkpoint(shipped, backend="onnx", onnx_path=path)
     assert onnx_detector.test_time_flips == 1
+    same = GraspPointDetector.from_checkpoint(shipped, backend="onnx", onnx_path=path, test_time_flips=4)
+    assert same.test_time_flips == 1  # the graph runs the 4 flips itself
+    with pytest.raises(CheckpointError, match="its ONNX graph runs the 4 flips"):
+        GraspPointDetector.from_checkpoint(shipped, backend="onnx", onnx_path=path, test_time_flips=1)
