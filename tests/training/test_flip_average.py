@@ -72,6 +72,19 @@ def test_unit_directions_keep_the_angles_and_the_distance_channel():
     assert torch.equal(unit[:, 2], direction[:, 2])
 
 
+def test_unit_vectors_keep_the_fields_memory_layout_and_locnet_reads_either():
+    """DenseRegNet's field is NHWC; an NCHW copy made LocNet 1.8x slower (59 against 33 ms)."""
+    field = torch.randn(1, 3, 48, 64, generator=torch.Generator().manual_seed(3))
+    nhwc = field.contiguous(memory_format=torch.channels_last)
+    for direction in (nhwc, nhwc[:, :2]):
+        unit = unit_vectors(direction)
+        assert unit.is_contiguous(memory_format=torch.channels_last)
+        torch.testing.assert_close(unit, unit_vectors(direction.contiguous()))
+    locnet = build_localizer(kind="locnet")
+    with torch.no_grad():
+        torch.testing.assert_close(locnet(nhwc), locnet(field), atol=1e-5, rtol=1e-4)
+
+
 def test_the_localizer_reads_unit_vectors_inside_the_distance_gate():
     localizer = build_localizer(kind="locnet", distance_gate=8.0, unit_directions=True)
     assert isinstance(localizer, DistanceGate) and isinstance(localizer.localizer, UnitDirections)

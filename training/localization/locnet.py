@@ -21,6 +21,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from training.localization.unit_directions import unit_vectors
+
 #: Total downsampling of LocNet; inputs are padded to a multiple of it.
 LOCNET_STRIDE = 16
 #: Strides LocNet's decoder may stop at (the logits are interpolated from there).
@@ -33,18 +35,6 @@ def _conv_bn_relu(in_channels: int, out_channels: int, dilation: int = 1, stride
         nn.BatchNorm2d(out_channels),
         nn.ReLU(inplace=True),
     )
-
-
-def unit_vectors(field: torch.Tensor) -> torch.Tensor:
-    """(B, C, H, W) vectors scaled to unit length along C; zero ("no field") stays zero.
-
-    F.normalize's result up to rounding, in per-channel elementwise steps: its reduction over
-    the two channels of an NHWC field cost 1.3-2.7 ms at 480x256 on this CPU, more than some
-    of LocNet's convolutions."""
-    squared = field[:, 0:1] * field[:, 0:1]
-    for channel in range(1, field.shape[1]):
-        squared = squared.addcmul_(field[:, channel:channel + 1], field[:, channel:channel + 1])
-    return field * squared.clamp_min_(1e-24).rsqrt_()
 
 
 def upsample_logits(logits: torch.Tensor, factor: int) -> torch.Tensor:
@@ -138,7 +128,8 @@ class LocNet(nn.Module):
         pad_w = (-width) % LOCNET_STRIDE
         if pad_h or pad_w:
             x = F.pad(x, (0, pad_w, 0, pad_h))
-        x = self.encoder(x)
+        # NHWC: 33 against 56 ms at 480x256 on one CPU thread (the copy of 2 channels costs ~0.2)
+        x = self.encoder(x.contiguous(memory_format=torch.channels_last))
         x = torch.cat([branch(x) for branch in self.context], dim=1)
         x = self.output(self.decoder(x))
         if self.output_stride > 1:
