@@ -36,6 +36,8 @@ method_overrides:
   cedirnet: [loss.hard_background_gamma=2.0]
   heatmap: [method.centre_on_pixel=true, loss.heatmap_loss=focal, +model.upsample_logits=true]
 # Every method's CPU-scale model: MobileNetV2 with the offline ImageNet weights.
+# Each method at its better decoder width on 25 Dec's trials: DenseRegNet 64/32 (conf/model/mobilenetv2.yaml),
+# the keypoint networks 128/64 (narrowed they scored 52.4 and 53.1 against 53.0 and 52.6; docs/baselines.md).
 models:
   cedirnet: mobilenetv2
   heatmap: heatmap_mobilenetv2

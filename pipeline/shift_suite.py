@@ -209,7 +209,9 @@ def apply_reference(results: dict[str, ShiftResult], reference: str | None, targ
 
 
 def shift_table(results: Mapping[str, ShiftResult], reference: str | None, target_ratio: float, tau: str = "20px"):
-    """The suite as an evaluation.tables.Table (Markdown/CSV/LaTeX via ``render``)."""
+    """The suite as an evaluation.tables.Table (Markdown/CSV/LaTeX via ``render``).
+
+    Ratios carry three decimals: at two, a set at 0.898 read "0.90 | >= 0.90 | fail"."""
     from evaluation.tables import Table
 
     rows = []
@@ -221,7 +223,7 @@ def shift_table(results: Mapping[str, ShiftResult], reference: str | None, targe
         verdict = "reference" if name == reference else ("-" if result.passed is None else
                                                          "pass" if result.passed else "fail")
         rows.append([name, str(result.num_images), _pct(m.get(f"precision@{tau}")), _pct(m.get(f"recall@{tau}")),
-                     _pct(m.get(f"f1@{tau}")), "-" if not math.isfinite(result.ratio) else f"{result.ratio:.2f}",
+                     _pct(m.get(f"f1@{tau}")), "-" if not math.isfinite(result.ratio) else f"{result.ratio:.3f}",
                      f">= {target_ratio:.2f}", verdict])
     return Table(caption=f"Shift suite at {tau} (per-image averaged, native resolution; ratio = F1 / F1 of "
                          f"{reference or 'the reference'})",

@@ -52,6 +52,7 @@ def test_ratios_pass_marks_and_failures():
         "ref": ShiftResult("ref", "ok", [], metrics={"f1@20px": 0.8}),
         "close": ShiftResult("close", "ok", [], metrics={"f1@20px": 0.76}),
         "far": ShiftResult("far", "ok", [], metrics={"f1@20px": 0.4}),
+        "just_under": ShiftResult("just_under", "ok", [], metrics={"f1@20px": 0.7183}),  # ratio 0.898
         "broken": ShiftResult("broken", "failed", ["lights=sun"], error="Traceback\nCould not load 'lights/sun'.\n"
                               "Set the environment variable HYDRA_FULL_ERROR=1 for a complete stack trace."),
     }
@@ -61,6 +62,7 @@ def test_ratios_pass_marks_and_failures():
     assert results["broken"].passed is None and math.isnan(results["broken"].ratio)
     markdown = shift_table(results, "ref", 0.9).render("markdown")
     assert "| ref |" in markdown and "reference" in markdown and "| pass |" in markdown and "| fail |" in markdown
+    assert "| just_under | 0 | - | - | 71.8 | 0.898 | >= 0.90 | fail |" in markdown  # not a "0.90" that fails
     assert "not run: Could not load 'lights/sun'." in markdown
     assert headline("progress 10%\nValueError: bad key\n") == "ValueError: bad key"
     apply_reference(results, "broken", 0.9)  # a failed reference: no ratios at all, not an error

@@ -160,8 +160,9 @@ ENCODER_VARIANTS: dict[str, dict] = {
     "convnext_large": dict(encoder="convnext_large", pyramid_channels=256, segmentation_channels=128),
     "convnext_tiny": dict(encoder="convnext_tiny", pyramid_channels=256, segmentation_channels=128),
     "resnet101": dict(encoder="resnet101", pyramid_channels=256, segmentation_channels=128),
-    # CPU default: small, and has offline ImageNet weights.
-    "mobilenetv2": dict(encoder="mobilenetv2_100", pyramid_channels=128, segmentation_channels=64,
+    # CPU default: small, and has offline ImageNet weights; a decoder of 64/32 (128/64 until 25 Dec)
+    # makes a CPU step 1.4-1.5x cheaper (conf/model/mobilenetv2.yaml, docs/model.md "Decoder width").
+    "mobilenetv2": dict(encoder="mobilenetv2_100", pyramid_channels=64, segmentation_channels=32,
                         pretrained="offline"),
     # Unit tests: timm's 0.2 M-parameter test ConvNeXt, same code path as the paper model.
     "tiny": dict(encoder="test_convnext", pyramid_channels=32, segmentation_channels=32),
