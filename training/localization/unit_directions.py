@@ -29,16 +29,14 @@ def unit_vectors(direction: torch.Tensor) -> torch.Tensor:
 
     Per-channel elementwise steps rather than a norm over the channel axis: on an NHWC field
     that reduction cost 1.3-2.7 ms at 480x256 on this CPU, more than some of LocNet's
-    convolutions. The layout matters more: until 25 Dec this function returned an NCHW copy
-    of DenseRegNet's NHWC field, and LocNet then ran in 59 ms instead of 33 (480x256, one
-    thread; benchmarks/bench_methods.py)."""
+    convolutions. Until 25 Dec this function returned an NCHW copy of DenseRegNet's NHWC
+    field; LocNet now converts its own input to NHWC (59 -> 35 ms at 480x256, one thread), and
+    the copy kept here only spares it that conversion."""
     x, y = direction[:, 0:1], direction[:, 1:2]
     scale = (x * x).addcmul_(y, y).clamp_min_(MIN_LENGTH * MIN_LENGTH).rsqrt_()
-    if direction.shape[1] == 2:
-        return direction * scale
-    layout = torch.channels_last if direction.is_contiguous(memory_format=torch.channels_last) \
-        else torch.contiguous_format
-    return torch.cat([direction[:, :2] * scale, direction[:, 2:]], dim=1).contiguous(memory_format=layout)
+    unit = direction.clone()  # torch.preserve_format: an NHWC field stays NHWC
+    unit[:, :2] *= scale
+    return unit
 
 
 class UnitDirections(nn.Module):
